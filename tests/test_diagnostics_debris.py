@@ -37,7 +37,7 @@ def test_separated_blobs_give_their_masses_velocities_and_centres():
     for k, s in enumerate(order):
         assert f.velocity[k] == pytest.approx(specs[s][2], abs=1e-9)
         assert f.centre[k] == pytest.approx(blobs[s][1], abs=1e-12)
-    assert np.all(np.isnan(f.undamaged_fraction))
+    assert np.all(np.isnan(f.intact_fraction))
 
 
 def test_chain_links_and_gap_beyond_the_link_length_does_not():
@@ -148,6 +148,23 @@ def test_unfragmented_core_flag(core_damage, expected):
     assert cloud.largest_projectile_fraction == pytest.approx(125 / 637, rel=1e-12)
     assert cloud.unfragmented_core is expected
     assert cloud.projectile_fragments.n == 513
+
+
+@pytest.mark.parametrize("core_temperature, expected", [(900.0, True), (950.0, False)])
+def test_molten_core_is_not_an_unfragmented_core(core_temperature, expected):
+    # the same undamaged 5^3 cube with dust as above, now with a melt temperature of 925 K (6061-T6,
+    # materials.md): solid at 900 K it is a core; molten at 950 K (damage still 0: melt has no strength,
+    # so it accrues no plastic strain) it is not, however contiguous
+    core, _ = cube(5, (0.0, 0.0, 0.0), (0.0, 0.0, 3000.0))
+    core.T[:] = core_temperature
+    dust = scattered(8, 3 * DX, (20 * DX, 0.0, 0.0))
+    dust.damage[:] = 1.0
+    p = Particles.concatenate([core, dust])
+    everything = np.ones(p.n, bool)
+    cloud = debris_cloud(p, everything, everything, FRAME_3D, melt_temperature=np.array([925.0]))
+    assert cloud.largest_projectile_fraction == pytest.approx(125 / 637, rel=1e-12)
+    assert cloud.unfragmented_core is expected
+    assert cloud.projectile_fragments.intact_fraction[0] == (1.0 if expected else 0.0)
 
 
 def test_fully_fragmented_projectile_has_no_core():

@@ -27,6 +27,7 @@ from hvisph.io.checkpoint import load_checkpoint, save_checkpoint
 from hvisph.io.history import HistoryWriter
 from hvisph.io.runfolder import STATUS_FINISHED, RunFolder
 from hvisph.io.snapshots import SnapshotWriter
+from hvisph.materials.layout import T_MELT
 from hvisph.scenarios.scenario import Scenario
 from hvisph.sph.solver import SimulationError, SPHNumerics, SPHSolver
 
@@ -201,7 +202,7 @@ class CraterRun:
             return
         frame = sc.frame
         cloud = debris_cloud(self.solver.state, list(sc.debris_bodies), [sc.projectile_body], frame,
-                             projectile_mass=self.projectile_mass,
+                             projectile_mass=self.projectile_mass, melt_temperature=self.solver.table[:, T_MELT],
                              tip_near_axis=math.inf if sc.crater_search else 2.0)
         tip = cloud.tip_position_m
         if not math.isfinite(tip) or frame.depth(tip) > -frame.dx:   # reached the rear wall

@@ -18,7 +18,11 @@ is the least-squares slope of tip positions over output frames.
 
 Unfragmented core (seed-paper section 4.1: past some L/D a rod keeps an unfragmented piece after the
 bumper, L/D = 3 in its Fig. 7): the largest fragment of projectile material carries more than
-``core_fraction`` of the projectile mass and more than ``core_undamaged`` of its own mass has damage < 1.
+``core_fraction`` of the projectile mass and more than ``core_intact`` of its own mass is *intact*:
+solid (``T < T_melt`` of its material, when the melt temperatures are given) and undamaged (damage < 1).
+Melt counts as broken up: with zero Johnson-Cook strength it accrues no plastic strain, so its damage
+stays 0, yet a liquid has no cohesion to hold a piece together (it disperses into droplets); a contiguous
+melt cloud is one friends-of-friends cluster but not a solid core.
 Default ``core_fraction = 0.1``: a projectile broken up at 7 km/s leaves fragments of a few per cent of
 its mass at most, while the rear part of a rod that the bumper shock never fully crossed is a large
 fraction of the rod; 0.1 sits between the two and is many particles at any usable resolution. Evaluate
@@ -60,7 +64,7 @@ class Fragments:
     velocity: np.ndarray            # (K, dim) mass-weighted velocity V_k
     centre: np.ndarray              # (K, dim) centre of mass
     count: np.ndarray               # (K,) particles per fragment
-    undamaged_fraction: np.ndarray  # (K,) mass fraction with damage < 1 (nan without damage data)
+    intact_fraction: np.ndarray     # (K,) mass fraction that is intact (nan without an intact mask)
 
     @property
     def n(self) -> int:
@@ -68,8 +72,9 @@ class Fragments:
 
 
 def find_fragments(x: np.ndarray, v: np.ndarray, m: np.ndarray, link_length: float,
-                   damage: np.ndarray | None = None) -> Fragments:
-    """Friends-of-friends fragments with their masses, velocities and centres (see module docstring)."""
+                   intact: np.ndarray | None = None) -> Fragments:
+    """Friends-of-friends fragments with their masses, velocities and centres (see module docstring);
+    ``intact`` (boolean per particle) gives each fragment's intact mass fraction."""
     x, v, m = (np.asarray(a, dtype=float) for a in (x, v, m))
     raw = friends_of_friends(x, link_length)
     k = int(raw.max()) + 1 if raw.size else 0
@@ -84,13 +89,21 @@ def find_fragments(x: np.ndarray, v: np.ndarray, m: np.ndarray, link_length: flo
         return np.stack([np.bincount(labels, weights=m * a[:, c], minlength=k) for c in range(a.shape[1])],
                         axis=1) / mass[:, None]
 
-    if damage is None:
-        undamaged = np.full(k, np.nan)
+    if intact is None:
+        intact_fraction = np.full(k, np.nan)
     else:
-        intact = np.asarray(damage) < 1.0
-        undamaged = np.bincount(labels, weights=m * intact, minlength=k) / mass
+        intact_fraction = np.bincount(labels, weights=m * np.asarray(intact, dtype=bool), minlength=k) / mass
     return Fragments(labels=labels, mass=mass, velocity=weighted_mean(v), centre=weighted_mean(x),
-                     count=np.bincount(labels, minlength=k), undamaged_fraction=undamaged)
+                     count=np.bincount(labels, minlength=k), intact_fraction=intact_fraction)
+
+
+def intact_particles(state, melt_temperature: np.ndarray | None = None) -> np.ndarray:
+    """Particles that are undamaged (damage < 1) and, when ``melt_temperature`` (T_melt per material
+    id, K) is given, solid (T < T_melt of their material)."""
+    intact = state.damage < 1.0
+    if melt_temperature is not None:
+        intact &= state.T < np.asarray(melt_temperature, dtype=float)[state.mat]
+    return intact
 
 
 def largest_cluster(x: np.ndarray, m: np.ndarray, link_length: float) -> np.ndarray:
@@ -153,17 +166,20 @@ class DebrisCloud:
 
 
 def debris_cloud(state, debris, projectile, frame: ImpactFrame, *, projectile_mass: float | None = None,
-                 link_factor: float = 1.5, core_fraction: float = 0.1, core_undamaged: float = 0.5,
-                 tip_quantile: float | None = None, tip_near_axis: float = 2.0) -> DebrisCloud:
+                 link_factor: float = 1.5, core_fraction: float = 0.1, core_intact: float = 0.5,
+                 melt_temperature: np.ndarray | None = None, tip_quantile: float | None = None,
+                 tip_near_axis: float = 2.0) -> DebrisCloud:
     """Fragments, leading edge, radial and centre-of-mass velocity of the debris cloud.
 
     ``debris`` and ``projectile`` select particles (mask or body ids, see :func:`axes.select`); the
     projectile is normally part of the debris. ``projectile_mass`` defaults to the mass of the selected
     active projectile particles (pass the initial mass when particles may have been removed).
+    ``melt_temperature``: T_melt per material id (K); given, molten particles do not count as intact
+    (:func:`intact_particles`).
     ``tip_near_axis``: the leading edge is taken over the debris within this many spacings of the axis
     (:func:`tip_position`); ``inf`` takes all of it (an oblique cloud, which travels off the axis).
     """
-    for name, value in (("core_fraction", core_fraction), ("core_undamaged", core_undamaged)):
+    for name, value in (("core_fraction", core_fraction), ("core_intact", core_intact)):
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"debris_cloud: {name} must be in [0, 1], got {value!r}")
     deb, proj = select(state, debris), select(state, projectile)
@@ -171,8 +187,9 @@ def debris_cloud(state, debris, projectile, frame: ImpactFrame, *, projectile_ma
         raise ValueError("debris_cloud: the debris and projectile selections must not be empty")
     link = link_factor * frame.dx
     x, v, m = state.x[deb], state.v[deb], state.m[deb]
-    frags = find_fragments(x, v, m, link, state.damage[deb])
-    pfrags = find_fragments(state.x[proj], state.v[proj], state.m[proj], link, state.damage[proj])
+    intact = intact_particles(state, melt_temperature)
+    frags = find_fragments(x, v, m, link, intact[deb])
+    pfrags = find_fragments(state.x[proj], state.v[proj], state.m[proj], link, intact[proj])
     m_proj = float(state.m[proj].sum()) if projectile_mass is None else float(projectile_mass)
     if not m_proj > 0:
         raise ValueError(f"debris_cloud: projectile_mass must be > 0, got {projectile_mass!r}")
@@ -182,7 +199,7 @@ def debris_cloud(state, debris, projectile, frame: ImpactFrame, *, projectile_ma
         com[1] = 0.0
     return DebrisCloud(
         fragments=frags, projectile_fragments=pfrags, largest_projectile_fraction=fraction,
-        unfragmented_core=bool(fraction > core_fraction and pfrags.undamaged_fraction[0] > core_undamaged),
+        unfragmented_core=bool(fraction > core_fraction and pfrags.intact_fraction[0] > core_intact),
         tip_position_m=tip_position(x, m, frame, tip_quantile, near_axis=tip_near_axis),
         max_radial_velocity_m_s=float(frame.radial_velocity(x, v).max()),
         com_velocity_m_s=com,
