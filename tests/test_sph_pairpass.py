@@ -104,7 +104,9 @@ def reference(src, planes, dim, axisymmetric, contact):
         # gradient weights m_j / (c_i rho_i); across bodies in contact mode only the divergence
         out["lvol"][i] = -np.einsum("n,na,nb->ab", np.where(same, w, 0.0) / rho_av[i], u, g)
         out["xdiv"][i] = -(np.where(same, 0.0, w) / rho_av[i] * ug).sum()
-        out["gvol"][i] = ((w / rho[jj])[:, None] * g).sum(0)
+        # r-z: first-moment weight 1 - c_i/c_j (images carry their source's c_j)
+        first_moment = 1.0 - circ[i] / circ[jj] if axisymmetric else 1.0
+        out["gvol"][i] = ((w / rho[jj] * first_moment)[:, None] * g).sum(0)
         out["mumax"][i] = max((-mu).max(initial=0.0), 0.0)
     out["lvol"] = out["lvol"].reshape(n_eval, 9)
     return out

@@ -134,7 +134,7 @@ def _power(t, n_int, n):
 @njit(cache=True, parallel=True, fastmath=True)
 def pair_sums_sorted(
     rec, real_pos, item_src, skey, start, ukeys, dims, reach,
-    kernel, dim, alpha, beta, as_n, as_n_int, inv_f_dp, normalise, contact,
+    kernel, dim, axisymmetric, alpha, beta, as_n, as_n_int, inv_f_dp, normalise, contact,
     acc, lvol, mcorr, gvol, dedt, mumax, xdiv,
 ):
     """The pair sums of the module docstring over cell-sorted image rows ``rec`` (see gather_sources).
@@ -143,7 +143,8 @@ def pair_sums_sorted(
     index ``item_src[k]``. ``inv_f_dp`` = 1 / f(1/h_factor), so that f_ij^n = (f(q) inv_f_dp)^n is the
     artificial-stress factor (W(r)/W(dp))^n with dp = h/h_factor. Outputs (per source index):
     ``acc`` (n, 3), ``lvol`` (n, 9) velocity gradient, ``mcorr`` (n, 9) correction matrix (when
-    ``normalise``), ``gvol`` (n, 3) = sum (m_j/rho_j) gW, ``dedt``, ``mumax`` (largest |mu_ij|) and
+    ``normalise``), ``gvol`` (n, 3) = sum (m_j/rho_j) gW (in r-z sum (m_j/rho_j)(1 - c_i/c_j) gW,
+    c = 2 pi max(|r|, h/4)), ``dedt``, ``mumax`` (largest |mu_ij|) and
     ``xdiv`` (the cross-body divergence in ``contact`` mode, else 0).
     """
     knorm = kernel_norm(kernel, dim)
@@ -162,6 +163,7 @@ def pair_sums_sorted(
         xi2 = rec[k, R_X2] if dim == 3 else 0.0
         vi2 = rec[k, R_V2] if dim == 3 else 0.0
         hi = rec[k, R_H]
+        circi = 2.0 * math.pi * max(xi1, 0.25 * hi)
         csi = rec[k, R_CS]
         rhoi = rec[k, R_RHOAV]
         bali = rec[k, R_BAL]
@@ -261,8 +263,11 @@ def pair_sums_sorted(
                     # acceleration: w_j (T - Pi I) . gW
                     ax += wj * (t00 * g0 + t01 * g1 + t02 * g2) - wvisc * g0
                     ay += wj * (t01 * g0 + t11 * g1 + t12 * g2) - wvisc * g1
-                    # volume-weighted kernel gradient (the r-z hoop correction)
+                    # volume-weighted kernel gradient of the r-z hoop correction, first-moment part only:
+                    # weight (m_j/rho_j)(1 - c_i/c_j) (rates.py); in planar and 3D plain m_j/rho_j
                     vw = rec[kj, R_VW]
+                    if axisymmetric:
+                        vw *= 1.0 - circi / (2.0 * math.pi * max(abs(rec[kj, R_X1]), 0.25 * rec[kj, R_H]))
                     gv0 += vw * g0
                     gv1 += vw * g1
                     # velocity gradient with the weights of the energy equation, m_j / (c_i rho_i);
@@ -372,7 +377,8 @@ class PairPass:
         if self.normalise is False:
             out["mcorr"][:] = 0.0
         pair_sums_sorted(rec, grid.real_pos, grid.item_src, grid.skey, grid.start, grid.ukeys, grid.dims, grid.reach,
-                         self.kernel, self.dim, self.alpha, self.beta, self.as_n, self.as_n_int, self.inv_f_dp,
+                         self.kernel, self.dim, self.axisymmetric, self.alpha, self.beta, self.as_n, self.as_n_int,
+                         self.inv_f_dp,
                          self.normalise, self.contact, out["acc"], out["lvol"], out["mcorr"], out["gvol"],
                          out["dedt"], out["mumax"], out["xdiv"])
         return out

@@ -16,13 +16,20 @@ r-z (coordinates (z, r), hoop = component 2, physics.md section 2), the hoop rat
                strong the expansion)
   Jaumann      dS/dt   = 2G (epsdot - tr(epsdot) I/3) + Omega S - S Omega
   r-z hoop     with the ring-weighted pair sums of :mod:`hvisph.sph.pairs` (sigma/(2 pi r rho^2)), whose
-               sigma_i part stands for sigma . G / (rho r), G = sum_j (m_j/rho_j) grad W / 2 pi (-> e_r):
+               sigma_i part stands for sigma . G / (rho r), with the first-moment sum
+               G = sum_j (m_j/rho_j)(1 - c_i/c_j) grad W / 2 pi = sum_j dA_j (r_j - r_i) grad W (-> e_r;
+               c = 2 pi r, dA_j = m_j/(rho_j c_j) the planar area). The rest of the sigma_i part,
+               r_i sum_j dA_j grad W, vanishes inside the body and at the axis (images complete the
+               support) and is the free-surface term of planar SPH at a free surface: it stays in the
+               force (taking the whole sum as G made G_r ~ -4 at an outer surface, and the rate below
+               compressed an expanding body there; tests/test_sph_rz_free_surface.py).
                a_r += H_r = [(S_rr - S_tt) - (sigma . G)_r] / (rho r),  de/dt -= H_r v_r,
-               which balances a uniform stress exactly (axis included), keeps energy and axial momentum
-               exact, and does the work sigma : C / rho of the rate C_tt = v_r/r, C_rr = (G_r - 1) v_r/r,
+               which balances a uniform stress inside the body and at the axis (exactly on a lattice;
+               off it, to the zeroth-moment error of planar SPH), keeps energy and axial momentum exact,
+               and does the work sigma : C / rho of the rate C_tt = v_r/r, C_rr = (G_r - 1) v_r/r,
                C_rz = C_zr = G_z v_r / (2r), added to L: so the density and the deviator see the strain
                rate whose stress power the energy equation books (G_r = 0.45 on the first ring, 0.96 on
-               the second, the lattice moment 1.0105 beyond; docs/validation.md)
+               the second, the lattice moment 1.0105 beyond, ~1/2 at a free surface; docs/validation.md)
   smoothing    dh/dt   = (h/d) (in-plane divergence of v)
   Balsara      f = |div v| / (|div v| + |curl v| + 1e-4 c/h)
   time step    dt_i = C h / (c_L + 1.2 (alpha c + beta mu_max)),  c_L^2 = c^2 + 4G/(3 rho),
