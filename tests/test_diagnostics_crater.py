@@ -205,3 +205,26 @@ def test_growth_monitor_compares_across_the_whole_window():
     assert mon.add(7.0e-6, 6.92e-3) is False            # from 4.006 us (before the window [5.0, 7.0]): 2.5 mm
     assert mon.add(8.0e-6, 6.93e-3) is False            # from 5.008 us: 0.050 mm, not below the tolerance
     assert mon.add(9.0e-6, 6.935e-3) is True            # from 7.0 us: 0.015 mm
+
+
+def test_growth_monitor_stops_a_receding_crater_at_its_peak():
+    # grows 1 mm/us to 10 mm at 10 us, then recedes 0.1 mm/us (failed material flowing back): no new
+    # maximum from the sample at 10 us on, so with a 2 us window it stops at 12 us and reports 10 mm
+    mon = CraterGrowthMonitor(tolerance_m=5e-5, window_s=2e-6)
+    stop = None
+    for k in range(41):
+        t = k * 0.5e-6
+        depth = 1e3 * min(t, 10e-6) - 1e2 * max(t - 10e-6, 0.0)
+        if mon.add(t, depth) and stop is None:
+            stop = t
+    assert stop == pytest.approx(12e-6)
+    assert mon.depth_m == pytest.approx(10e-3)
+
+
+def test_settle_monitor_waits_for_a_receding_measure_to_stop():
+    # the same record with settle = True (a rear-wall bulge): receding is still moving
+    mon = CraterGrowthMonitor(tolerance_m=5e-5, window_s=2e-6, settle=True)
+    stopped = [mon.add(k * 0.5e-6, 1e3 * min(k * 0.5e-6, 10e-6) - 1e2 * max(k * 0.5e-6 - 10e-6, 0.0))
+               for k in range(41)]
+    assert not any(stopped)
+    assert mon.depth_m == pytest.approx(10e-3 - 1e2 * 10e-6)

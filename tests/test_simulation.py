@@ -41,8 +41,8 @@ def test_direct_run_writes_a_complete_run_folder(tmp_path):
     # a crater has started after 1 us of a 7 km/s impact (depth > 0) and energy is conserved closely
     assert summary["crater_depth_mm"] > 0.0
     assert summary["energy_error"] < 1e-3
-    # the peak depth is the deepest of the growth-monitor samples and the final depth
-    assert summary["crater_peak_depth_mm"] >= summary["crater_depth_mm"]
+    # the crater depth is the deepest of the growth-monitor samples and the final depth
+    assert summary["crater_depth_mm"] >= summary["crater_final_depth_mm"]
 
 
 def test_finished_run_is_not_overwritten(tmp_path):

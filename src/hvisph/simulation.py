@@ -79,6 +79,9 @@ def control_from_config(cfg) -> RunControl:
 class CraterRun:
     """One crater run of a scenario in a run folder (see module docstring)."""
 
+    #: the growth monitor's rule: a crater stops when it no longer grows (CraterGrowthMonitor)
+    SETTLE = False
+
     def __init__(self, scenario: Scenario, numerics: SPHNumerics, control: RunControl, folder: RunFolder,
                  config_toml: str, threads: int = 0):
         if threads:
@@ -94,7 +97,7 @@ class CraterRun:
         self.debris_times: list[float] = []
         self.debris_tips: list[float] = []
         self.debris = None
-        self.monitor = CraterGrowthMonitor(control.crater_tolerance_m, control.crater_window_s)
+        self.monitor = CraterGrowthMonitor(control.crater_tolerance_m, control.crater_window_s, settle=self.SETTLE)
         self.depth_m = 0.0
         self.next_snapshot = 0.0
         self.resumed = folder.has_checkpoint()
@@ -267,14 +270,15 @@ class CraterRun:
         s = self.solver
         opening = crater_opening(s.state, [sc.target_body], sc.frame)
         depth = self.measure_crater()
+        peak = self._peak_depth_m(depth)
         return {
             "status": status,
-            "crater_depth_mm": depth * 1e3,
-            # deepest of the growth monitor's samples: the crater can recede after its peak as failed
-            # material flows back (an L/D = 5/3 SPC crater: 30.3 mm at 20 us, 19.5 mm at 50 us)
-            "crater_peak_depth_mm": self._peak_depth_m(depth) * 1e3,
+            # the depth when the crater stopped growing, its deepest sample (CraterGrowthMonitor): after
+            # the peak failed material flows back onto the floor and the measured depth recedes
+            "crater_depth_mm": peak * 1e3,
+            "crater_final_depth_mm": depth * 1e3,
             # a crater within two spacings of the bottom of the SPH target is cut off by it: not a result
-            "crater_reaches_sph_bottom": bool(depth > sc.sph_depth - 2.0 * sc.frame.dx),
+            "crater_reaches_sph_bottom": bool(peak > sc.sph_depth - 2.0 * sc.frame.dx),
             "crater_diameter_mm": opening.diameter_m * 1e3,
             "n_particles": int(s.state.n),
             "steps": int(s.step_count),
@@ -381,6 +385,9 @@ class WhippleRun(CraterRun):
     the most severe verdict read at any output (since the start, or since a resume) and the stop reason.
     The front-face crater depth is still measured for the history.
     """
+
+    #: the rear wall's bulge must settle (stop moving either way), not merely stop growing
+    SETTLE = True
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -233,20 +233,31 @@ def deepest_point(state, target, frame: ImpactFrame, *, stations=None, spacing: 
 
 @dataclass
 class CraterGrowthMonitor:
-    """Says when the crater depth has stopped growing.
+    """Says when the crater depth has stopped growing (or, with ``settle``, a measure has settled).
 
     Rule: after each sample ``(t, depth)``, take the samples with ``t_k >= t - window_s`` and the latest one
-    before them, so that the samples cover the whole window. The depth has stopped growing when there is
-    such an earlier sample (the record is at least ``window_s`` long) and ``max - min`` of their depths is
-    below ``tolerance_m``. That bounds the mean growth rate over the window by ``tolerance_m / window_s``
-    (physics.md section 6 suggests ``|dz/dt| < ~10 m/s``, e.g. 0.1 mm over 10 us). A non-finite depth
-    (line through the target) never counts as stopped. (Without the earlier sample, a 2 us window over
-    samples 1 us apart compared two samples only: an SPC crater still growing at 2.5 mm/us stopped at
-    6 us on a 1 us pause between two waves of debris.)
+    before them, so that the samples cover the whole window (the record must be at least ``window_s``
+    long; a non-finite depth in it, a line through the target, never counts as stopped).
+
+    * Growth (default): the crater has stopped growing when the window brought no new maximum: the
+      deepest sample in it exceeds the deepest sample up to its start by less than ``tolerance_m``. That
+      bounds the growth rate over the window by ``tolerance_m / window_s`` (physics.md section 6
+      suggests ``|dz/dt| < ~10 m/s``, e.g. 0.1 mm over 10 us), and a crater that recedes after its peak
+      has stopped growing too. :attr:`depth_m` is then the deepest sample: the depth of the cavity when
+      it stopped growing (the seed paper ran its SPC model "up to the point when the crater has stopped
+      increasing in size"). The recession after the peak, 0.1 mm/us for as long as a run goes on in a
+      direct impact at 5 km/s (10.3 mm at 12 us, 7.6 mm at 40 us), is failed, strengthless material
+      flowing back onto the floor, which the colour function then counts as wall.
+    * ``settle``: stopped when ``max - min`` of those samples is below ``tolerance_m`` (a bulge that has
+      stopped moving either way); :attr:`depth_m` is the latest sample.
+
+    (Without the earlier sample, a 2 us window over samples 1 us apart compared two samples only: an SPC
+    crater still growing at 2.5 mm/us stopped at 6 us on a 1 us pause between two waves of debris.)
     """
 
     tolerance_m: float
     window_s: float
+    settle: bool = False
     times: list = field(default_factory=list, init=False)
     depths: list = field(default_factory=list, init=False)
 
@@ -272,10 +283,23 @@ class CraterGrowthMonitor:
         before = np.flatnonzero(t <= t[-1] - self.window_s)
         if before.size == 0:
             return False
-        d = np.asarray(self.depths)[before[-1]:]
-        return bool(np.all(np.isfinite(d)) and np.ptp(d) < self.tolerance_m)
+        start = before[-1]
+        d = np.asarray(self.depths)
+        window = d[start:]
+        if not np.all(np.isfinite(window)):
+            return False
+        if self.settle:
+            return bool(np.ptp(window) < self.tolerance_m)
+        prior = d[:start + 1]
+        prior = prior[np.isfinite(prior)]
+        return bool(prior.size > 0 and window.max() - prior.max() < self.tolerance_m)
 
     @property
     def depth_m(self) -> float:
-        """Latest depth (the plateau value once :attr:`stopped`)."""
-        return self.depths[-1] if self.depths else float("nan")
+        """The deepest finite sample (growth rule) or the latest sample (``settle``); nan if none."""
+        if not self.depths:
+            return float("nan")
+        if self.settle:
+            return self.depths[-1]
+        finite = [d for d in self.depths if math.isfinite(d)]
+        return max(finite) if finite else float("nan")
