@@ -137,16 +137,13 @@ class CraterRun:
     def _restore(self) -> None:
         particles, sc, extra = load_checkpoint(self.folder.checkpoint_h5)
         s = self.solver
+        if particles.n != s.state.n:   # particles were absorbed before the checkpoint: as many slots
+            s._take(np.arange(s.state.n) < particles.n)
         for name, arr in particles.arrays().items():
             getattr(s.state, name)[...] = arr
         s.time, s.step_count, s.dt = sc["time_s"], sc["step"], sc["dt_s"]
         s.dt_first, s.energy0, s.energy_ref = sc["dt_first_s"], sc["energy0_j"], sc["energy_ref_j"]
         self.next_snapshot, self.depth_m = sc["next_snapshot_s"], sc["depth_m"]
-        n = particles.n
-        if n != s.state.n:        # particles were absorbed before the checkpoint: take its arrays whole
-            s._compact(np.arange(s.state.n) < n)
-            for name, arr in particles.arrays().items():
-                setattr(s.state, name, arr)
         for name in RATE_ARRAYS:
             setattr(s, name, extra[name].copy())
         for k, ff in enumerate(s.far_fields):
