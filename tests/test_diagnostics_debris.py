@@ -135,34 +135,34 @@ def scattered(n_side, spacing, corner):
     return particles(x, np.full(x.shape[0], RHO * DX ** 3))
 
 
-@pytest.mark.parametrize("core_damage, expected", [(0.0, True), (1.0, False)])
-def test_unfragmented_core_flag(core_damage, expected):
-    # projectile: an intact 5^3 cube (125 particles) + 512 isolated particles (damage 1):
-    # largest fraction 125/637 = 0.196 > 0.1; the flag needs the core mostly undamaged
+def core_in_dust(core_damage=0.0, core_temperature=293.0, melt_temperature=None):
+    """Projectile: a 5^3 cube (125 particles) + 512 isolated particles (damage 1); its debris cloud.
+    The largest fraction is 125/637 = 0.196 > 0.1, so the flag depends on the core being intact."""
     core, _ = cube(5, (0.0, 0.0, 0.0), (0.0, 0.0, 3000.0))
     core.damage[:] = core_damage
-    dust = scattered(8, 3 * DX, (20 * DX, 0.0, 0.0))
-    dust.damage[:] = 1.0
-    p = Particles.concatenate([core, dust])
-    cloud = debris_cloud(p, np.ones(p.n, bool), np.ones(p.n, bool), FRAME_3D)
-    assert cloud.largest_projectile_fraction == pytest.approx(125 / 637, rel=1e-12)
-    assert cloud.unfragmented_core is expected
-    assert cloud.projectile_fragments.n == 513
-
-
-@pytest.mark.parametrize("core_temperature, expected", [(900.0, True), (950.0, False)])
-def test_molten_core_is_not_an_unfragmented_core(core_temperature, expected):
-    # the same undamaged 5^3 cube with dust as above, now with a melt temperature of 925 K (6061-T6,
-    # materials.md): solid at 900 K it is a core; molten at 950 K (damage still 0: melt has no strength,
-    # so it accrues no plastic strain) it is not, however contiguous
-    core, _ = cube(5, (0.0, 0.0, 0.0), (0.0, 0.0, 3000.0))
     core.T[:] = core_temperature
     dust = scattered(8, 3 * DX, (20 * DX, 0.0, 0.0))
     dust.damage[:] = 1.0
     p = Particles.concatenate([core, dust])
     everything = np.ones(p.n, bool)
-    cloud = debris_cloud(p, everything, everything, FRAME_3D, melt_temperature=np.array([925.0]))
+    cloud = debris_cloud(p, everything, everything, FRAME_3D, melt_temperature=melt_temperature)
     assert cloud.largest_projectile_fraction == pytest.approx(125 / 637, rel=1e-12)
+    assert cloud.projectile_fragments.n == 513
+    return cloud
+
+
+@pytest.mark.parametrize("core_damage, expected", [(0.0, True), (1.0, False)])
+def test_unfragmented_core_flag(core_damage, expected):
+    # the flag needs the core mostly undamaged
+    assert core_in_dust(core_damage=core_damage).unfragmented_core is expected
+
+
+@pytest.mark.parametrize("core_temperature, expected", [(900.0, True), (950.0, False)])
+def test_molten_core_is_not_an_unfragmented_core(core_temperature, expected):
+    # an undamaged core with a melt temperature of 925 K (6061-T6, materials.md): solid at 900 K it is a
+    # core; molten at 950 K (damage still 0: melt has no strength, so it accrues no plastic strain) it is
+    # not, however contiguous
+    cloud = core_in_dust(core_temperature=core_temperature, melt_temperature=np.array([925.0]))
     assert cloud.unfragmented_core is expected
     assert cloud.projectile_fragments.intact_fraction[0] == (1.0 if expected else 0.0)
 
