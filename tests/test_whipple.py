@@ -84,6 +84,10 @@ def test_slow_sphere_leaves_the_wall_standing(tmp_path):
     assert s["verdict"] in ("intact", "bulged") and s["worst_verdict"] in ("intact", "bulged") and s["holds"]
     assert s["spall_mass_g"] == 0.0 and s["hole_diameter_mm"] == 0.0
     assert s["stop_reason"] in ("rear wall settled", "t_end")
+    if s["stop_reason"] == "rear wall settled":
+        # not before the hit (~ S / V = 3 us), two transits of the 9 mm wall at the bulk sound speed
+        # c0 = 5.24 km/s (3.4 us) and a settle window (5 us): 11.4 us
+        assert s["time_us"] >= 3.0 + 2 * 9.0 / 5.24 + s["settle_window_us"]
     assert s["energy_error"] < 1e-3
     assert json.loads((tmp_path / "slow" / "summary.json").read_text())["stop_reason"] == s["stop_reason"]
 

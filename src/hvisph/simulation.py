@@ -359,6 +359,11 @@ WHIPPLE_SETTLE_SPACINGS = 0.25
 WHIPPLE_SETTLE_MIN_WINDOW_S = 5.0e-6
 #: the wall counts as hit (the settle monitor starts) once a wall particle moved this many spacings
 WHIPPLE_HIT_SPACINGS = 0.1
+#: the bulge cannot have settled before the impact's stress wave has crossed the wall to its rear face
+#: and come back (where spall forms): the settle window must start this many wall transits t_w / c after
+#: the hit (c the wall's sound speed). Without it a 42 mm wall "held" at 10 us, 7 us after the hit, its
+#: rear face not yet reached by the wave
+WHIPPLE_SETTLE_TRANSITS = 2.0
 
 
 def whipple_control(cfg) -> RunControl:
@@ -377,7 +382,8 @@ class WhippleRun(CraterRun):
     At every output the rear wall is classified (:func:`~hvisph.diagnostics.perforation.rear_wall_state`).
     The run ends when a failing verdict (perforated, detached spall) is read at
     ``WHIPPLE_CONFIRM_OUTPUTS`` successive outputs, when the wall has been hit and its bulge height has
-    settled (the inherited growth monitor, fed the bulge: checkpointed and resumed with it), or at t_end.
+    settled (the inherited growth monitor, fed the bulge: checkpointed and resumed with it) in a window that
+    starts after the stress wave has crossed the wall and come back, or at t_end.
     The summary adds the final verdict and its measures, ``holds`` (verdict in ``HOLDING_VERDICTS``),
     the most severe verdict read at any output (since the start, or since a resume) and the stop reason.
     The front-face crater depth is still measured for the history.
@@ -421,10 +427,19 @@ class WhippleRun(CraterRun):
             moved = np.linalg.norm(st.x[wall] - st.x0[wall], axis=1).max(initial=0.0)
             self.wall_hit = bool(moved > WHIPPLE_HIT_SPACINGS * self.scenario.frame.dx)
         if self.wall_hit and self.monitor.add(self.solver.time, ws.bulge_height_m) \
-                and ws.verdict in HOLDING_VERDICTS:
+                and ws.verdict in HOLDING_VERDICTS and self._wave_has_returned():
             self.stop_reason = "rear wall settled"
             return True
         return False
+
+    def _wave_has_returned(self) -> bool:
+        """The settle window starts ``WHIPPLE_SETTLE_TRANSITS`` wall transits after the hit (the first
+        monitor sample); the transit takes t_w / c with c the median sound speed of the wall particles."""
+        st = self.solver.state
+        c = float(np.median(st.cs[st.body == self.scenario.target_body]))
+        transit = self.scenario.wall_thickness / c
+        window_start = self.solver.time - self.control.crater_window_s
+        return window_start >= self.monitor.times[0] + WHIPPLE_SETTLE_TRANSITS * transit
 
     def run(self, progress: Callable[["CraterRun"], None] | None = None) -> dict:
         """Step until the rear wall fails, settles or t_end; returns the summary (also in summary.json)."""
