@@ -63,14 +63,20 @@ def _scheduler_address(value: str) -> str:
 SchedulerAddress = Annotated[str, AfterValidator(_scheduler_address)]
 
 
-def _distinct(name: str, values: tuple[float, ...], fewest: int, why: str) -> list[Problem]:
+#: why a sphere calibration needs three diameters
+LINE_FIT_NEEDS = "a line fit with an error estimate needs three points"
+
+
+def _require_distinct(name: str, values: tuple[float, ...], fewest: int, why: str) -> None:
+    """Refuse (a rule error naming ``name``) fewer than ``fewest`` values or a repeated value."""
     problems: list[Problem] = []
     if len(values) < fewest:
         problems.append((name, list(values), f"needs at least {fewest} values: {why}"))
     repeated = sorted({v for v in values if values.count(v) > 1})
     if repeated:
         problems.append((name, list(values), f"values must be distinct; repeated: {repeated}"))
-    return problems
+    if problems:
+        raise rule_error(problems)
 
 
 def paper_sphere_base() -> SPCConfig:
@@ -111,10 +117,8 @@ class ConvergenceStudyConfig(ConfigModel):
 
     @model_validator(mode="after")
     def _three_spacings(self) -> Self:
-        problems = _distinct("resolutions_mm", self.resolutions_mm, 3,
-                             "the observed order of convergence needs three resolutions")
-        if problems:
-            raise rule_error(problems)
+        _require_distinct("resolutions_mm", self.resolutions_mm, 3,
+                          "the observed order of convergence needs three resolutions")
         return self
 
 
@@ -149,10 +153,7 @@ class SizingStudyConfig(ConfigModel):
 
     @model_validator(mode="after")
     def _three_sizes(self) -> Self:
-        problems = _distinct("values_mm", self.values_mm, 3,
-                             "a size is chosen when two larger ones agree with it")
-        if problems:
-            raise rule_error(problems)
+        _require_distinct("values_mm", self.values_mm, 3, "a size is chosen when two larger ones agree with it")
         return self
 
 
@@ -171,10 +172,7 @@ class CalibrationStudyConfig(ConfigModel):
 
     @model_validator(mode="after")
     def _three_diameters(self) -> Self:
-        problems = _distinct("diameters_mm", self.diameters_mm, 3,
-                             "a line fit with an error estimate needs three points")
-        if problems:
-            raise rule_error(problems)
+        _require_distinct("diameters_mm", self.diameters_mm, 3, LINE_FIT_NEEDS)
         return self
 
 
@@ -190,10 +188,7 @@ class CalibrationSource(ConfigModel):
         if (self.file is None) == (self.diameters_mm is None):
             raise rule_error([("file", self.file, "give either file or diameters_mm (exactly one)")])
         if self.diameters_mm is not None:
-            problems = _distinct("diameters_mm", self.diameters_mm, 3,
-                                 "a line fit with an error estimate needs three points")
-            if problems:
-                raise rule_error(problems)
+            _require_distinct("diameters_mm", self.diameters_mm, 3, LINE_FIT_NEEDS)
         return self
 
 
@@ -229,9 +224,7 @@ class EquivalenceStudyConfig(ConfigModel):
 
     @model_validator(mode="after")
     def _cylinders(self) -> Self:
-        problems = _distinct("ld", self.ld, 1, "at least one cylinder")
-        if problems:
-            raise rule_error(problems)
+        _require_distinct("ld", self.ld, 1, "at least one cylinder")
         return self
 
 
