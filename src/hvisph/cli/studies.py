@@ -22,6 +22,15 @@ THREADS_HELP = "Numba threads of each run (default 1; about cores / workers)"
 JOURNAL_HELP = "catalog journal: wal (default; one host) or delete (workers on several hosts, docs/cluster.md)"
 LIST_HELP = "comma-separated or repeated: --{name} 0.5,0.4,0.3 or --{name} 0.5 --{name} 0.4"
 
+# the sweep options every study command takes
+SCHEDULER = typer.Option(None, help=SCHEDULER_HELP)
+WORKERS = typer.Option(None, help=WORKERS_HELP)
+THREADS = typer.Option(None, help=THREADS_HELP)
+JOURNAL = typer.Option(None, help=JOURNAL_HELP)
+RETRY = typer.Option(False, help="run the failed runs of an earlier attempt again")
+AS_JSON = typer.Option(False, "--json", help="print the summary as one JSON object (no progress bar)")
+RESOLUTION = typer.Option(None, help="particle spacing (overrides the config's)")
+
 
 def register(app: typer.Typer) -> None:
     app.command("convergence")(convergence)
@@ -82,12 +91,9 @@ def convergence(
     config: Optional[Path] = typer.Option(None, help="SPC config TOML of the runs (default: the paper's 6 mm sphere)"),
     out: Optional[Path] = typer.Option(None, help="study folder (default studies/convergence)"),
     tolerance: Optional[float] = typer.Option(None, help="convergence criterion on the two finest (default 0.05)"),
-    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
-    workers: Optional[int] = typer.Option(None, help=WORKERS_HELP),
-    threads_per_run: Optional[int] = typer.Option(None, help=THREADS_HELP),
-    journal_mode: Optional[str] = typer.Option(None, help=JOURNAL_HELP),
-    retry_failed: bool = typer.Option(False, help="run the failed runs of an earlier attempt again"),
-    as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object (no progress bar)"),
+    scheduler: Optional[str] = SCHEDULER, workers: Optional[int] = WORKERS,
+    threads_per_run: Optional[int] = THREADS, journal_mode: Optional[str] = JOURNAL, retry_failed: bool = RETRY,
+    as_json: bool = AS_JSON,
 ) -> None:
     """Crater depth against particle spacing (paper Fig 5): the 5 % criterion and Richardson extrapolation."""
     from hvisph.studies.convergence import convergence_study
@@ -120,14 +126,11 @@ def calibrate(
         None, "--diameters-mm",
         help="sphere diameters (default 4,5,6,7,8,9); " + LIST_HELP.format(name="diameters-mm")),
     config: Optional[Path] = typer.Option(None, help="SPC config TOML of the runs (projectile set per run)"),
-    resolution_mm: Optional[float] = typer.Option(None, help="particle spacing (overrides the config's)"),
+    resolution_mm: Optional[float] = RESOLUTION,
     out: Optional[Path] = typer.Option(None, help="study folder (default studies/calibration)"),
-    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
-    workers: Optional[int] = typer.Option(None, help=WORKERS_HELP),
-    threads_per_run: Optional[int] = typer.Option(None, help=THREADS_HELP),
-    journal_mode: Optional[str] = typer.Option(None, help=JOURNAL_HELP),
-    retry_failed: bool = typer.Option(False, help="run the failed runs of an earlier attempt again"),
-    as_json: bool = typer.Option(False, "--json", help="print the calibration as one JSON object (no progress bar)"),
+    scheduler: Optional[str] = SCHEDULER, workers: Optional[int] = WORKERS,
+    threads_per_run: Optional[int] = THREADS, journal_mode: Optional[str] = JOURNAL, retry_failed: bool = RETRY,
+    as_json: bool = AS_JSON,
 ) -> None:
     """Crater depth of spheres against diameter and its line fit (paper Fig 10); writes calibration.json."""
     from hvisph.studies.calibration import CALIBRATION_FILE, calibration_study
@@ -158,12 +161,9 @@ def equivalence(
                                                 help="the study file (see --template and docs/studies.md)"),
     template: bool = typer.Option(False, "--template", help="print a documented study file and exit"),
     out: Optional[Path] = typer.Option(None, help="study folder (overrides out_dir)"),
-    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
-    workers: Optional[int] = typer.Option(None, help=WORKERS_HELP),
-    threads_per_run: Optional[int] = typer.Option(None, help=THREADS_HELP),
-    journal_mode: Optional[str] = typer.Option(None, help=JOURNAL_HELP),
-    retry_failed: bool = typer.Option(False, help="run the failed runs of an earlier attempt again"),
-    as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object (no progress bar)"),
+    scheduler: Optional[str] = SCHEDULER, workers: Optional[int] = WORKERS,
+    threads_per_run: Optional[int] = THREADS, journal_mode: Optional[str] = JOURNAL, retry_failed: bool = RETRY,
+    as_json: bool = AS_JSON,
 ) -> None:
     """Cylinders of the mass of a sphere at each L/D and their equivalent spheres (paper Figs 9 and 11)."""
     from hvisph.studies.equivalence import equivalence_study
@@ -203,15 +203,12 @@ def sizing(
     values_mm: Optional[list[str]] = typer.Option(
         None, "--values-mm", help="sizes tried (default 3,4,5,6,8); " + LIST_HELP.format(name="values-mm")),
     config: Optional[Path] = typer.Option(None, help="SPC config TOML of the runs (default: the SPC defaults)"),
-    resolution_mm: Optional[float] = typer.Option(None, help="particle spacing (overrides the config's)"),
+    resolution_mm: Optional[float] = RESOLUTION,
     out: Optional[Path] = typer.Option(None, help="study folder (default studies/sizing)"),
     tolerance: Optional[float] = typer.Option(None, help="relative change of the crater depth (default 0.05)"),
-    scheduler: Optional[str] = typer.Option(None, help=SCHEDULER_HELP),
-    workers: Optional[int] = typer.Option(None, help=WORKERS_HELP),
-    threads_per_run: Optional[int] = typer.Option(None, help=THREADS_HELP),
-    journal_mode: Optional[str] = typer.Option(None, help=JOURNAL_HELP),
-    retry_failed: bool = typer.Option(False, help="run the failed runs of an earlier attempt again"),
-    as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object (no progress bar)"),
+    scheduler: Optional[str] = SCHEDULER, workers: Optional[int] = WORKERS,
+    threads_per_run: Optional[int] = THREADS, journal_mode: Optional[str] = JOURNAL, retry_failed: bool = RETRY,
+    as_json: bool = AS_JSON,
 ) -> None:
     """Grow one size of the SPC model until the crater depth stops changing (paper Fig 3, sections 3.2-3.3)."""
     from hvisph.studies.sizing import sizing_study
