@@ -264,10 +264,10 @@ def pair_sums_sorted(
                     ax += wj * (t00 * g0 + t01 * g1 + t02 * g2) - wvisc * g0
                     ay += wj * (t01 * g0 + t11 * g1 + t12 * g2) - wvisc * g1
                     # volume-weighted kernel gradient of the r-z hoop correction, first-moment part only:
-                    # weight (m_j/rho_j)(1 - c_i/c_j) (rates.py); in planar and 3D plain m_j/rho_j
+                    # weight m_j/rho_j - c_i m_j/(c_j rho_j) (rates.py); in planar and 3D plain m_j/rho_j
                     vw = rec[kj, R_VW]
                     if axisymmetric:
-                        vw *= 1.0 - circi / (2.0 * math.pi * max(abs(rec[kj, R_X1]), 0.25 * rec[kj, R_H]))
+                        vw -= circi * wj / rec[kj, R_RHOAV]
                     gv0 += vw * g0
                     gv1 += vw * g1
                     # velocity gradient with the weights of the energy equation, m_j / (c_i rho_i);
