@@ -99,6 +99,7 @@ class CraterRun:
         self.debris = None
         self.monitor = CraterGrowthMonitor(control.crater_tolerance_m, control.crater_window_s, settle=self.SETTLE)
         self.depth_m = 0.0
+        self.peak_depth_m = math.nan      # deepest crater measured at an output (finite ones)
         self.next_snapshot = 0.0
         self.resumed = folder.has_checkpoint()
         if self.resumed:
@@ -116,7 +117,8 @@ class CraterRun:
         s = self.solver
         return {"geometry": self.scenario.geometry, "time_s": s.time, "step": s.step_count, "dt_s": s.dt,
                 "dt_first_s": s.dt_first, "energy0_j": s.energy0, "energy_ref_j": s.energy_ref,
-                "next_snapshot_s": self.next_snapshot, "depth_m": self.depth_m}
+                "next_snapshot_s": self.next_snapshot, "depth_m": self.depth_m,
+                "peak_depth_m": self.peak_depth_m}
 
     def save(self) -> None:
         s = self.solver
@@ -144,6 +146,7 @@ class CraterRun:
         s.time, s.step_count, s.dt = sc["time_s"], sc["step"], sc["dt_s"]
         s.dt_first, s.energy0, s.energy_ref = sc["dt_first_s"], sc["energy0_j"], sc["energy_ref_j"]
         self.next_snapshot, self.depth_m = sc["next_snapshot_s"], sc["depth_m"]
+        self.peak_depth_m = sc["peak_depth_m"]
         for name in RATE_ARRAYS:
             setattr(s, name, extra[name].copy())
         for k, ff in enumerate(s.far_fields):
@@ -185,6 +188,7 @@ class CraterRun:
         self.next_snapshot = s.time + self.control.snapshot_every_s
         self._track_debris()
         self.depth_m = self.measure_crater()
+        self.peak_depth_m = self._deepest(self.depth_m)
         return self._done()
 
     def _done(self) -> bool:
@@ -267,7 +271,7 @@ class CraterRun:
         s = self.solver
         opening = crater_opening(s.state, [sc.target_body], sc.frame)
         depth = self.measure_crater()
-        peak = self._peak_depth_m(depth)
+        peak = self._deepest(depth)
         return {
             "status": status,
             # the depth when the crater stopped growing, its deepest sample (CraterGrowthMonitor): after
@@ -289,10 +293,10 @@ class CraterRun:
             **self._blocker_summary(),
         }
 
-    def _peak_depth_m(self, final_m: float) -> float:
-        """The deepest of the growth monitor's samples and the final depth (finite ones; nan if none)."""
-        finite = [d for d in [*self.monitor.depths, final_m] if math.isfinite(d)]
-        return max(finite) if finite else float("nan")
+    def _deepest(self, depth_m: float) -> float:
+        """The deeper of the deepest crater so far and ``depth_m``, finite ones only (nan if neither)."""
+        finite = [d for d in (self.peak_depth_m, depth_m) if math.isfinite(d)]
+        return max(finite) if finite else math.nan
 
     def _blocker_summary(self) -> dict:
         """What the rigid blockers took (mass, axial momentum, energy), summed."""
