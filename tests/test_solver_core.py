@@ -110,7 +110,7 @@ def test_rz_uniform_compression_at_rest_stays_at_rest():
 def test_rz_linear_velocity_field_gives_exact_strain_rates():
     """v_r = a r, v_z = b z: div v = 2a + b including the hoop rate v_r/r = a (physics.md 7.8), and the
     deviatoric rates 2G(eps - tr/3) with eps = (b, a, a) in (zz, rr, tt). On the lattice interior beyond
-    two spacings from the axis (the first two rings carry the axis factors, tests/test_sph_rz_uniform.py)
+    three spacings from the axis (the first three rings carry the axis factors, tests/test_sph_rz_uniform.py)
     the SPH gradient of a linear field is exact up to the lattice-sum error of the first kernel moment,
     < 1e-2 at h = 1.3 dx (Poisson summation), and the hoop correction adds that error once more to
     eps_rr: 2e-2 on the divergence; the hoop term is exact."""
@@ -121,7 +121,7 @@ def test_rz_linear_velocity_field_gives_exact_strain_rates():
     solver = SPHSolver(p, "rz", TABLE, SPHNumerics(artificial_stress=0.0))
     solver.evaluate_rates()
     s = solver.state
-    core = (s.x[:, 0] > 8 * dx) & (s.x[:, 0] < 22 * dx) & (s.x[:, 1] > 2 * dx) & (s.x[:, 1] < 8 * dx)
+    core = (s.x[:, 0] > 8 * dx) & (s.x[:, 0] < 22 * dx) & (s.x[:, 1] > 3 * dx) & (s.x[:, 1] < 8 * dx)
     np.testing.assert_allclose(solver.dlnrho[core], -(2 * a + b), rtol=2e-2)
     G = TABLE[0, 7]
     tr = (2 * a + b) / 3

@@ -37,14 +37,15 @@ def test_layout_follows_the_config():
 
 
 def test_debris_cloud_blocker_and_budget(tmp_path):
-    """One coarse run to 2.0 us: the debris has reached the blocker (11.5 mm: 1.6 us at 7 km/s), whose
-    opening is narrowed to 2 mm so that it absorbs some of it early, and not yet the rear wall.
+    """One coarse run to 2.5 us: the debris has reached the blocker (11.5 mm: 2.2 us at 0.75 v), whose
+    opening is narrowed to 2 mm so that it absorbs some of it early, and not yet the rear wall (26.5 mm:
+    3.6 us even at 1.05 v).
 
     Tip velocity: after the bumper the debris of an Al cylinder through a 1.5 mm Al bumper at 7 km/s leads at a speed
     close to the impact speed: the leading edge of Al-on-Al debris clouds moves at ~0.9-1.0 v
     (Piekutowski's measurements; the paper's model is within 5% of experiment at zero yaw). The coarse
     lattice (0.5 mm, 3 particles through the bumper) allows a wide band: 0.75-1.05 v."""
-    cfg = SPCConfig().with_overrides(**{"resolution_mm": 0.5, "t_end_us": 2.0, "crater_window_us": 1.0,
+    cfg = SPCConfig().with_overrides(**{"resolution_mm": 0.5, "t_end_us": 2.5, "crater_window_us": 1.0,
                                         "blocker.opening_radius_mm": 2.0,
                                         "output.out_dir": str(tmp_path / "spc"),
                                         "output.snapshot_every_us": 0.2})
@@ -55,14 +56,16 @@ def test_debris_cloud_blocker_and_budget(tmp_path):
     # the blocker absorbed the outer debris; the budget (particles + blocker tally) closes to 1e-3
     assert summary["blocker_mass_kg"] > 0.0
     assert summary["energy_error"] < 1e-3
-    # nothing that reached the blocker is behind it: every particle beyond the blocker's front face is
-    # inside the opening (or is rear-wall material)
+    # nothing that reached the blocker's solid part is left in it: every debris particle between its
+    # front and back faces is inside the opening (behind the blocker the debris that came through the
+    # opening spreads sideways), and some debris has come through
     from hvisph.io.snapshots import read_snapshot
     _, final = read_snapshot(tmp_path / "spc" / "snapshots.h5")
     blocker = build_spc(cfg).rigid_bodies[0]
     debris = final["body"] != WALL_BODY
-    beyond = debris & (final["x"][:, 0] > blocker.z1)
-    assert np.all(final["x"][beyond, 1] < blocker.r_hole)
+    z = final["x"][:, 0]
+    in_slab = debris & (z > blocker.z1) & (z < blocker.z2)
+    assert in_slab.any() and np.all(final["x"][in_slab, 1] < blocker.r_hole)
     assert json.loads((tmp_path / "spc" / "summary.json").read_text())["steps"] == summary["steps"]
 
 

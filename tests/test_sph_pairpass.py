@@ -13,7 +13,7 @@ import itertools
 import numpy as np
 import pytest
 
-from hvisph.sph.kernels import CUBIC_SPLINE
+from hvisph.sph.kernels import CUBIC_SPLINE, kernel_circumference
 from hvisph.sph.neighbors import CellGrid, reorder_permutation
 from hvisph.sph.pairs import PairPass
 
@@ -55,7 +55,11 @@ def reference(src, planes, dim, axisymmetric, contact):
         lam, q = np.linalg.eigh(sigma)
         rbar = np.where(lam > 0, -EPS_AS * lam / rho[:, None] ** 2, 0.0)
         R = np.einsum("nak,nk,nbk->nab", q, rbar, q)
-    circ = 2 * np.pi * np.maximum(x[:, 1], 0.25 * h) if axisymmetric else np.ones_like(m)
+    # r-z weights: the kernel circumference (tested against quadrature in test_sph_rz_uniform.py) and
+    # the ring's own circumference for its planar area
+    circ = (np.array([kernel_circumference(CUBIC_SPLINE, r, hh) for r, hh in zip(x[:, 1], h)])
+            if axisymmetric else np.ones_like(m))
+    area = m / (rho * 2 * np.pi * np.maximum(x[:, 1], 0.25 * h)) if axisymmetric else m / rho
     T = sigma / (rho**2 * circ)[:, None, None]
     R = R / circ[:, None, None]
     pc = -np.maximum(p, 0) / rho**2 / circ
@@ -104,9 +108,10 @@ def reference(src, planes, dim, axisymmetric, contact):
         # gradient weights m_j / (c_i rho_i); across bodies in contact mode only the divergence
         out["lvol"][i] = -np.einsum("n,na,nb->ab", np.where(same, w, 0.0) / rho_av[i], u, g)
         out["xdiv"][i] = -(np.where(same, 0.0, w) / rho_av[i] * ug).sum()
-        # r-z: first-moment weight 1 - c_i/c_j (images carry their source's c_j)
-        first_moment = 1.0 - circ[i] / circ[jj] if axisymmetric else 1.0
-        out["gvol"][i] = ((w / rho[jj] * first_moment)[:, None] * g).sum(0)
+        # r-z: hoop-correction weight m_j/rho_j + c_i (m_j/(c_j rho_j) - 2 A_j) (images carry their
+        # source's c_j and A_j); planar and 3D: m_j/rho_j
+        vw = w / rho[jj] + (circ[i] * (w / (rho[jj] * circ[jj]) - 2.0 * area[jj]) if axisymmetric else 0.0)
+        out["gvol"][i] = (vw[:, None] * g).sum(0)
         out["mumax"][i] = max((-mu).max(initial=0.0), 0.0)
     out["lvol"] = out["lvol"].reshape(n_eval, 9)
     return out

@@ -25,12 +25,16 @@ def test_elastic_pulse_near_the_axis_does_not_grow():
     block.v[:, 0] = np.exp(-(((block.x[:, 0] - 32 * DX) / (5 * DX)) ** 2))
     solver = make_solver(block, "rz")
     e0 = solver.budget.total
-    ke_max = 0.0
+    ke_max = v_max = 0.0
     while solver.time < 12e-6:            # ~ 5 transits of the bar's radius at c_L
         solver.step()
         ke_max = max(ke_max, solver.budget.kinetic)
+        v_max = max(v_max, float(np.abs(solver.state.v).max()))
     s = solver.state
     assert ke_max <= e0 * (1.0 + 1e-3)
     # specific-energy scale of the pulse: E0 / M ~ 0.03 J/kg; round-off and O(dt^2) stay far below it
     assert s.e.min() > -1e-3 * e0 / s.m.sum() * 100.0
-    assert np.abs(s.v).max() < 1.0        # the pulse splits in two halves of 0.5 m/s; focusing stays below 1
+    # the pulse splits in two halves of 0.5 m/s; the radial waves from the free surface focus on the
+    # axis and raise the local speed there to 1.0-1.2 m/s at the focus moments (1 m/s peak at t = 0);
+    # a runaway (the old scheme's) passes 2 m/s within a few transits and goes on growing
+    assert v_max < 2.0

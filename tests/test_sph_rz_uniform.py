@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -17,6 +18,7 @@ import pytest
 
 from hvisph.geometry.fill import fill_body
 from hvisph.geometry.shapes import Plate
+from hvisph.sph.kernels import KERNEL_IDS, kernel_circumference
 from sph_setups import G, RHO0, make_solver
 
 DX = 1.0e-4
@@ -87,15 +89,51 @@ def _lattice_moment(h_over_dx: float) -> float:
     return float(-np.sum(z * z * dwdr / (q * h)))
 
 
+@functools.lru_cache(maxsize=None)
+def _kernel_mean_radius(r_i: float, h: float, kernel: str = "cubic") -> float:
+    """<|r'|> = int |r'| W1(r' - r_i) dr' of the 2D kernel projected on the r line (lengths in dx).
+
+    The radius a ring's kernel sums see when they reach across the axis (images at |r'|): the r-z
+    weights divide by 2 pi <|r'|> (hvisph.sph.kernels.kernel_circumference). Computed here by direct
+    2D quadrature of the kernel formula (midpoint rule, 1600 x 1600 cells over the support, ~1e-7 h).
+    """
+    n = 1600
+    c = (np.arange(n) + 0.5) / n * 4.0 - 2.0                  # cell centres over [-2, 2] (units of h)
+    s, t = np.meshgrid(c, c, indexing="ij")
+    q = np.hypot(s, t)
+    if kernel == "cubic":
+        f = np.where(q < 1.0, 1.0 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
+    else:                                                     # Wendland C2, support 2h
+        f = np.where(q < 2.0, (1.0 - 0.5 * q) ** 4 * (2.0 * q + 1.0), 0.0)
+    return float(np.sum(np.abs(r_i + h * s) * f) / np.sum(f))
+
+
+@pytest.mark.parametrize("kernel", ["cubic", "wendland"])
+def test_kernel_circumference_is_the_kernel_mean_of_the_ring_radius(kernel):
+    """2 pi <|r'|> from the code's table against direct quadrature, from the axis to beyond the support.
+
+    On the axis <|r'|> is the kernel's mean distance from its centre line (0.45 h for the cubic spline),
+    at r >= 2h it is r itself (the kernel no longer reaches the images). Tolerance 1e-6 relative: the
+    table and this quadrature are each good to ~3e-7 of h (midpoint rules; checked against adaptive
+    quadrature when written).
+    """
+    for zeta in (0.0, 0.1, 0.385, 0.7, 1.0, 1.5, 1.9, 2.0, 2.5, 7.0):
+        got = kernel_circumference(KERNEL_IDS[kernel], zeta * 1.3e-4, 1.3e-4) / (2.0 * math.pi * 1.3e-4)
+        assert got == pytest.approx(_kernel_mean_radius(zeta, 1.0, kernel), rel=1e-6, abs=1e-7), zeta
+        if zeta >= 2.0:
+            assert got == pytest.approx(zeta, rel=1e-15)
+
+
 def _ring_moments(r_i: float, h_over_dx: float = 1.3) -> tuple[float, float, float]:
     """(K_zz, K_rr, G_r) of a particle at radius ``r_i`` (in dx) on the r-z lattice with its axis images.
 
     The r-z weights of hvisph.sph.pairs: a neighbour (real, or the image of a ring at |r_j| across the
-    axis) counts with w = (|r_j| / r_i) A, A = dx^2, in the velocity gradient L = -sum w v_ij (x) gW; so
-    for v_z = b z, v_r = a r (continued oddly through the axis, as the images carry it) L_zz = K_zz b and
-    L_rr = K_rr a with K_aa = -sum w (x_ij)_a (gW)_a. G_r = sum |r_j| A dW/dr_i is the radial part of the
-    ring-volume gradient sum of the hoop correction (-> 1 in the bulk, up to the lattice moment).
-    Computed from the kernel formula, independently of the code.
+    axis) counts with w = (|r_j| / rt_i) A, A = dx^2, rt = <|r|> the kernel mean radius, in the velocity
+    gradient L = -sum w v_ij (x) gW; so for v_z = b z, v_r = a r (continued oddly through the axis, as
+    the images carry it) L_zz = K_zz b and L_rr = K_rr a with K_aa = -sum w (x_ij)_a (gW)_a. G_r is the
+    radial part of the hoop correction's sum, r_i/rt_i sum_j (|r_j| + rt_i (|r_j|/rt_j - 2)) dW/dr_i
+    (-> 1 in the bulk, up to the lattice moment; hvisph.sph.rates). Computed from the kernel formula,
+    independently of the code.
     """
     h = h_over_dx
     k = np.arange(-6, 7, dtype=float)
@@ -109,8 +147,12 @@ def _ring_moments(r_i: float, h_over_dx: float = 1.3) -> tuple[float, float, flo
     xz, xr, q, ring = xz[keep], xr[keep], q[keep], ring[keep]
     dfdq = np.where(q < 1.0, -3.0 * q + 2.25 * q * q, -0.75 * (2.0 - q) ** 2)
     fw = 10.0 / (7.0 * math.pi) * dfdq / h**3 / (q * h)     # grad_i W = fw x_ij
-    w = ring / r_i
-    return (float(-np.sum(w * xz * fw * xz)), float(-np.sum(w * xr * fw * xr)), float(np.sum(ring * fw * xr)))
+    mean_r = {rj: _kernel_mean_radius(rj, h) for rj in np.unique(np.append(ring, r_i))}
+    rt_i = mean_r[r_i]
+    rt_j = np.array([mean_r[rj] for rj in ring])
+    w = ring / rt_i
+    g_r = r_i / rt_i * np.sum((ring + rt_i * (ring / rt_j - 2.0)) * fw * xr)
+    return float(-np.sum(w * xz * fw * xz)), float(-np.sum(w * xr * fw * xr)), float(g_r)
 
 
 def test_ring_moments_reach_the_lattice_moment_off_the_axis():
@@ -147,8 +189,10 @@ def test_linear_velocity_field_strain_rates(linear_field, normalised):
     The hoop rate eps_tt = v_r/r is exact on every ring. In-plane, the gradient carries the weights of the
     energy equation (hvisph.sph.pairs: consistency of density, deviator and stress power); beyond two
     spacings from the axis they give the lattice moment M = 1.0105 (exact with normalisation), on the
-    first two rings the axis images at |r| make L_zz, L_rr 1.53 and 2.46 (1.02, 1.08) times the exact
-    value -- documented, and checked here to round-off (1e-12 of 2G|b|) against the independent sums.
+    first ring the axis images make L_zz, L_rr 1.06 and 1.71 times the exact value (1.01 and 1.08 on
+    the second; with the plain circumference 2 pi r the first ring's were 1.53 and 2.46). Checked
+    against the independent sums to 1e-6 of 2G|b|: the code interpolates the kernel mean radius from a
+    table good to ~1e-7 of h, which moves a first-ring weight by ~1e-7 relative.
     """
     a, b, particles, interior = linear_field
     solver = make_solver(particles.copy(), "rz", normalized_gradient=normalised)
@@ -165,9 +209,9 @@ def test_linear_velocity_field_strain_rates(linear_field, normalised):
         worst = max(worst, np.abs(solver.dS[sel, :3] - expected).max() / scale)
         assert np.allclose(solver.dS[sel, 3:], 0.0, atol=1e-12 * scale)
     print(f"normalised={normalised}: max |dS - 2G(eps - tr/3)| / (2G|b|) = {worst:.2e}")
-    assert worst < 1e-12
+    assert worst < 1e-6
     k_zz, k_rr, _ = _ring_moments(0.5)
-    assert k_zz == pytest.approx(1.53, abs=0.01) and k_rr == pytest.approx(2.46, abs=0.01)
+    assert k_zz == pytest.approx(1.06, abs=0.01) and k_rr == pytest.approx(1.71, abs=0.01)
 
 
 def test_linear_velocity_field_continuity(linear_field):
@@ -176,7 +220,7 @@ def test_linear_velocity_field_continuity(linear_field):
     The continuity equation uses the un-normalised divergence in every mode (hvisph.sph.rates), so away
     from the axis it carries the lattice moment: -(M (a + b) + a + (M - 1) a) (the last term the hoop
     correction's rate), 1032/s against the continuum 1000/s, a 3% lattice error; the first two rings
-    carry the axis factors of :func:`_ring_moments`. Checked to 1e-9.
+    carry the axis factors of :func:`_ring_moments`. Checked to 1e-6 (the kernel mean radius table).
     """
     a, b, particles, interior = linear_field
     ring = particles.x0[:, 1] / DX
@@ -186,4 +230,4 @@ def test_linear_velocity_field_continuity(linear_field):
         for r_i in np.unique(np.round(ring[interior], 6)):
             sel = interior & (np.abs(ring - r_i) < 1e-6)
             expected = -_expected_rates(a, b, r_i, normalised=False).sum()
-            assert np.allclose(solver.dlnrho[sel], expected, rtol=1e-9), (normalised, r_i)
+            assert np.allclose(solver.dlnrho[sel], expected, rtol=1e-6), (normalised, r_i)

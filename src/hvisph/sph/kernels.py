@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from numba import njit
 
 CUBIC_SPLINE = 0
@@ -60,3 +62,59 @@ def kernel_df(kind: int, q: float) -> float:
         return -0.75 * t * t
     t = 1.0 - 0.5 * q
     return -5.0 * q * t * t * t
+
+
+@njit(cache=True)
+def _axis_excess_table(kind: int, n: int) -> np.ndarray:
+    """Phi(zeta_k) = int_zeta^2 (s - zeta) W1(s) ds on zeta_k = 2 k/(n - 1), h = 1 (see kernel_circumference).
+
+    W1(s) = int W(sqrt(s^2 + t^2)) dt is the 2D kernel projected on a line (midpoint rule, 2000 x 2000
+    cells over the support: Phi to ~1e-7 of h; with n = 2001 points the linear interpolation of
+    kernel_circumference adds at most |Phi''| dzeta^2 / 8 ~ 1e-7).
+    """
+    m = 2000
+    ds = 2.0 / m
+    w1 = np.zeros(m)
+    knorm = kernel_norm(kind, 2)
+    for a in range(m):
+        s = (a + 0.5) * ds
+        acc = 0.0
+        for b in range(m):
+            t = (b + 0.5) * ds
+            acc += knorm * kernel_f(kind, math.sqrt(s * s + t * t))
+        w1[a] = 2.0 * acc * ds
+    out = np.zeros(n)
+    for k in range(n):
+        zeta = 2.0 * k / (n - 1)
+        acc = 0.0
+        for a in range(m):
+            s = (a + 0.5) * ds
+            if s > zeta:
+                acc += (s - zeta) * w1[a] * ds
+        out[k] = acc
+    return out
+
+
+AXIS_TABLE_POINTS = 2001
+AXIS_EXCESS = np.stack([_axis_excess_table(CUBIC_SPLINE, AXIS_TABLE_POINTS),
+                        _axis_excess_table(WENDLAND_C2, AXIS_TABLE_POINTS)])
+
+
+@njit(cache=True, inline="always")
+def kernel_circumference(kind: int, r: float, h: float) -> float:
+    """2 pi <|r'|>: the circumference of a ring at radius r as the kernel of width h sees it (r-z).
+
+    The kernel sums of a ring at r reach across the axis, where the images stand at |r'|; a sum weighted
+    by the ring circumferences 2 pi |r'| (ring masses) then averages |r'| over the projected kernel:
+    <|r'|> = int |r'| W1(r' - r) dr' = r + 2 h Phi(r/h), Phi(zeta) = int_zeta^2 (s - zeta) W1(s) ds,
+    which is r for r >= 2h and stays positive on the axis. Tabulated (AXIS_EXCESS) and interpolated.
+    """
+    r = abs(r)
+    zeta = r / h
+    if zeta >= SUPPORT:
+        return 2.0 * math.pi * r
+    u = zeta / SUPPORT * (AXIS_TABLE_POINTS - 1)
+    k = min(int(u), AXIS_TABLE_POINTS - 2)
+    w = u - k
+    phi = (1.0 - w) * AXIS_EXCESS[kind, k] + w * AXIS_EXCESS[kind, k + 1]
+    return 2.0 * math.pi * (r + 2.0 * h * phi)

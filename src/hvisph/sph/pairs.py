@@ -2,7 +2,8 @@
 
 For every real particle i (gather form: each i sums over its neighbours j, so the loop is race-free in
 parallel) with x_ij = x_i - x_j, v_ij = v_i - v_j, h_ij = (h_i + h_j)/2, gW = grad_i W(x_ij, h_ij) and the
-mass m_j (the ring mass in r-z, images included) and c = 2 pi max(r, h/4) in r-z, 1 otherwise:
+mass m_j (the ring mass in r-z, images included) and c the kernel circumference 2 pi <|r|>_h in r-z
+(:func:`hvisph.sph.kernels.kernel_circumference`), 1 otherwise:
 
   momentum  dv_i/dt = sum_j m_j [sigma_i/(c_i rho_i^2) + sigma_j/(c_j rho_j^2) - Pi_ij I
                                  + f_ij^n (R_i/c_i + R_j/c_j)] . gW
@@ -16,13 +17,20 @@ integration, and the gradient carries the same weights as the energy equation: d
 (sigma_i : L_i)/rho_i plus the viscous and artificial-stress heating, so the energy a particle gains is
 the work of the strain rate that also changes its density and deviator (the force is the virtual-work
 partner of L). In planar and 3D that is the classic pairing of dv/dt with drho_i/dt = sum_j m_j v_ij . gW.
-In r-z the weights m_j/(c_i rho_i) = (r_j/r_i) A_j (A the meridional area) differ from the area
-weights A_j within two spacings of the axis, where the images count at |r_j|: L_zz and L_rr of a linear
-field come out 1.53 and 2.46 times too large on the first ring (1.02, 1.08 on the second, exact beyond;
-h = 1.3 dx). An earlier version took L from the area weights (exact there) with these same forces; the
-stress power then differed from what the density and the deviator saw, and near the axis an elastic
-pulse of 1 m/s pumped energy from e into motion until the run blew up (e -> -10^4 J/kg in 10 us,
-docs/validation.md). Consistency is kept; the first ring's error is the price.
+In r-z the weights m_j/(c_i rho_i) = (2 pi |r_j| / c_i) A_j (A the meridional area) are the area
+weights A_j when c_i is the mean of 2 pi |r_j| over i's kernel, and that is what c is: beyond two
+smoothing lengths from the axis 2 pi r, nearer the mean 2 pi <|r'|> over the projected kernel, where
+the axis images count at |r'| (on the axis it stays positive, 2 pi 0.45 h for the cubic spline, so no
+other regularisation of c is needed). With c = 2 pi r instead, L_zz and L_rr of a linear field came out
+1.53 and 2.46 times too large on the first ring, and so did the axial pressure push at a free surface
+(1.26 times planar), which on the SPC model sent the axis of the debris cloud ahead at 7.3 km/s and
+dug r-z craters half as deep again as 3D at 0.5 mm (docs/validation.md); with the kernel circumference
+they are 1.06 and 1.71 (1.01 and 1.08 on the second ring, exact beyond; h = 1.3 dx), the radial
+divergence of a uniform expansion 1.03 times exact on the first ring, 1.10 on the second (the hoop
+correction of :mod:`hvisph.sph.rates`). An earlier version took L from the area weights with ring-mass
+forces; the stress power then differed from what the density and the deviator saw, and near the axis
+an elastic pulse of 1 m/s pumped energy from e into motion until the run blew up (e -> -10^4 J/kg in
+10 us). Here any positive per-particle c keeps the pairing, so energy and axial momentum stay exact.
 
 Artificial viscosity (Monaghan & Gingold 1983), only for approaching pairs (v_ij . x_ij < 0):
   mu_ij = h_ij v_ij . x_ij / (|x_ij|^2 + 0.01 h_ij^2),  Pi_ij = (-alpha cbar mu_ij + beta mu_ij^2) / rhobar,
@@ -51,32 +59,33 @@ import numpy as np
 from numba import njit, prange
 
 from hvisph.sph.ghosts import tensor_sign
-from hvisph.sph.kernels import kernel_df, kernel_f, kernel_norm
+from hvisph.sph.kernels import kernel_circumference, kernel_df, kernel_f, kernel_norm
 from hvisph.sph.neighbors import Buffers, CellGrid, first_in_cell
 from hvisph.sph.rates import tensile_stress_2d, tensile_stress_3d
 
 # columns of the per-image record array filled by gather_sources (2D columns first, then the 3D-only ones)
 (R_X0, R_X1, R_V0, R_V1, R_H, R_W, R_VW, R_RHOAV, R_CS, R_BAL, R_PC, R_BODY,
- R_S00, R_S11, R_S01, R_A00, R_A11, R_A01) = range(18)
-REC_WIDTH_2D = 18
-R_X2, R_V2, R_S22, R_S02, R_S12, R_A22, R_A02, R_A12 = range(18, 26)
-REC_WIDTH_3D = 26
+ R_S00, R_S11, R_S01, R_A00, R_A11, R_A01, R_AREA) = range(19)
+REC_WIDTH_2D = 19
+R_X2, R_V2, R_S22, R_S02, R_S12, R_A22, R_A02, R_A12 = range(19, 27)
+REC_WIDTH_3D = 27
 
 
 @njit(cache=True, parallel=True)
 def gather_sources(item_src, item_img, signs, x, v, m, rho, p, S, h, cs, body, balsara,
-                   dim, axisymmetric, eps_as, rec):
+                   dim, axisymmetric, kernel, eps_as, rec):
     """Fill ``rec`` (n_images, width) from the raw source state, one row per sorted image.
 
-    Per source (module docstring; :mod:`hvisph.sph.rates` for R): the mass m, the ring volume m/rho (for
-    the r-z hoop correction), the tensors sigma/(c rho^2) and R/c, the cross-body term -max(p, 0)/(c rho^2)
-    and c rho (the ring density in r-z: viscosity and gradient weights). Images get the mirrored vectors
-    and tensors (ghosts.py).
+    Per source (module docstring; :mod:`hvisph.sph.rates` for R): the mass m, the ring volume m/rho and
+    the planar area m/(2 pi max(r, h/4) rho) (for the r-z hoop correction), the tensors sigma/(c rho^2)
+    and R/c, the cross-body term -max(p, 0)/(c rho^2) and c rho (c the kernel circumference in r-z:
+    viscosity and gradient weights). Images get the mirrored vectors and tensors (ghosts.py).
     """
     for k in prange(item_src.shape[0]):
         i = item_src[k]
         g = item_img[k]
-        circ = 2.0 * math.pi * max(x[i, 1], 0.25 * h[i]) if axisymmetric else 1.0
+        circ = kernel_circumference(kernel, x[i, 1], h[i]) if axisymmetric else 1.0
+        c_ring = 2.0 * math.pi * max(x[i, 1], 0.25 * h[i]) if axisymmetric else 1.0
         r2 = rho[i] * rho[i]
         s00 = S[i, 0] - p[i]
         s11 = S[i, 1] - p[i]
@@ -89,6 +98,7 @@ def gather_sources(item_src, item_img, signs, x, v, m, rho, p, S, h, cs, body, b
         rec[k, R_W] = m[i]
         rec[k, R_VW] = m[i] / rho[i]
         rec[k, R_RHOAV] = rho[i] * circ
+        rec[k, R_AREA] = m[i] / (rho[i] * c_ring)
         rec[k, R_CS] = cs[i]
         rec[k, R_BAL] = balsara[i]
         rec[k, R_PC] = (-max(p[i], 0.0) / r2) / circ
@@ -143,8 +153,8 @@ def pair_sums_sorted(
     index ``item_src[k]``. ``inv_f_dp`` = 1 / f(1/h_factor), so that f_ij^n = (f(q) inv_f_dp)^n is the
     artificial-stress factor (W(r)/W(dp))^n with dp = h/h_factor. Outputs (per source index):
     ``acc`` (n, 3), ``lvol`` (n, 9) velocity gradient, ``mcorr`` (n, 9) correction matrix (when
-    ``normalise``), ``gvol`` (n, 3) = sum (m_j/rho_j) gW (in r-z sum (m_j/rho_j)(1 - c_i/c_j) gW,
-    c = 2 pi max(|r|, h/4)), ``dedt``, ``mumax`` (largest |mu_ij|) and
+    ``normalise``), ``gvol`` (n, 3) = sum (m_j/rho_j) gW (in r-z the hoop correction's
+    c_i sum (m_j/rho_j)(1/c_i + 1/c_j - 2/(2 pi max(|r_j|, h/4))) gW), ``dedt``, ``mumax`` (largest |mu_ij|) and
     ``xdiv`` (the cross-body divergence in ``contact`` mode, else 0).
     """
     knorm = kernel_norm(kernel, dim)
@@ -163,7 +173,7 @@ def pair_sums_sorted(
         xi2 = rec[k, R_X2] if dim == 3 else 0.0
         vi2 = rec[k, R_V2] if dim == 3 else 0.0
         hi = rec[k, R_H]
-        circi = 2.0 * math.pi * max(xi1, 0.25 * hi)
+        circi = kernel_circumference(kernel, xi1, hi) if axisymmetric else 1.0
         csi = rec[k, R_CS]
         rhoi = rec[k, R_RHOAV]
         bali = rec[k, R_BAL]
@@ -263,11 +273,12 @@ def pair_sums_sorted(
                     # acceleration: w_j (T - Pi I) . gW
                     ax += wj * (t00 * g0 + t01 * g1 + t02 * g2) - wvisc * g0
                     ay += wj * (t01 * g0 + t11 * g1 + t12 * g2) - wvisc * g1
-                    # volume-weighted kernel gradient of the r-z hoop correction, first-moment part only:
-                    # weight m_j/rho_j - c_i m_j/(c_j rho_j) (rates.py); in planar and 3D plain m_j/rho_j
+                    # kernel-gradient sum of the r-z hoop correction: the uniform-stress part of the pair
+                    # force less its planar free-surface part, weight m_j/rho_j + c_i (m_j/(c_j rho_j) - 2 A_j)
+                    # (rates.py); in planar and 3D plain m_j/rho_j
                     vw = rec[kj, R_VW]
                     if axisymmetric:
-                        vw -= circi * wj / rec[kj, R_RHOAV]
+                        vw += circi * (wj / rec[kj, R_RHOAV] - 2.0 * rec[kj, R_AREA])
                     gv0 += vw * g0
                     gv1 += vw * g1
                     # velocity gradient with the weights of the energy equation, m_j / (c_i rho_i);
@@ -369,7 +380,7 @@ class PairPass:
         rec = buf.get("rec", (grid.item_src.shape[0], REC_WIDTH_2D if self.dim == 2 else REC_WIDTH_3D))
         gather_sources(grid.item_src, grid.item_img, grid.signs, src["x"], src["v"], src["m"], src["rho"],
                        src["p"], src["S"], src["h"], src["cs"], src["body"], src["balsara"],
-                       self.dim, self.axisymmetric, self.eps_as, rec)
+                       self.dim, self.axisymmetric, self.kernel, self.eps_as, rec)
         if out is None:
             out = {k: buf.get(k, (n_eval,) + shape) for k, shape in
                    (("acc", (3,)), ("lvol", (9,)), ("mcorr", (9,)), ("gvol", (3,)), ("dedt", ()), ("mumax", ()),

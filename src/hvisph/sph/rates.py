@@ -15,21 +15,25 @@ r-z (coordinates (z, r), hoop = component 2, physics.md section 2), the hoop rat
                (un-normalised L; integrated as rho *= exp(dt dln(rho)/dt), which keeps rho > 0 however
                strong the expansion)
   Jaumann      dS/dt   = 2G (epsdot - tr(epsdot) I/3) + Omega S - S Omega
-  r-z hoop     with the ring-weighted pair sums of :mod:`hvisph.sph.pairs` (sigma/(2 pi r rho^2)), whose
-               sigma_i part stands for sigma . G / (rho r), with the first-moment sum
-               G = sum_j (m_j/rho_j)(1 - c_i/c_j) grad W / 2 pi = sum_j dA_j (r_j - r_i) grad W (-> e_r;
-               c = 2 pi r, dA_j = m_j/(rho_j c_j) the planar area). The rest of the sigma_i part,
-               r_i sum_j dA_j grad W, vanishes inside the body and at the axis (images complete the
-               support) and is the free-surface term of planar SPH at a free surface: it stays in the
-               force (taking the whole sum as G made G_r ~ -4 at an outer surface, and the rate below
-               compressed an expanding body there; tests/test_sph_rz_free_surface.py).
+  r-z hoop     a uniform stress sigma gives the ring-weighted pair sums of :mod:`hvisph.sph.pairs`
+               (sigma/(c rho^2), c the kernel circumference) the force sigma . X / rho with
+               X = sum_j (m_j/rho_j)(1/c_i + 1/c_j) grad W. Its planar free-surface part 2 sum_j dA_j
+               grad W (dA_j = m_j/(rho_j 2 pi max(r_j, h/4)) the planar area) vanishes inside the body
+               and at the axis (images complete the support) and is the free-surface term of planar
+               SPH at a free surface: it stays. The rest, sigma . G / (rho r) with
+               G = r_i sum_j (m_j/rho_j)(1/c_i + 1/c_j - 2/(2 pi max(r_j, h/4))) grad W (-> e_r in the
+               bulk; the pair pass returns c_i G / r_i), stands for the geometric term sigma . e_r/(rho r)
+               of the divergence in cylinder coordinates; its radial part is replaced by the exact one:
                a_r += H_r = [(S_rr - S_tt) - (sigma . G)_r] / (rho r),  de/dt -= H_r v_r,
                which balances a uniform stress inside the body and at the axis (exactly on a lattice;
                off it, to the zeroth-moment error of planar SPH), keeps energy and axial momentum exact,
                and does the work sigma : C / rho of the rate C_tt = v_r/r, C_rr = (G_r - 1) v_r/r,
                C_rz = C_zr = G_z v_r / (2r), added to L: so the density and the deviator see the strain
-               rate whose stress power the energy equation books (G_r = 0.45 on the first ring, 0.96 on
-               the second, the lattice moment 1.0105 beyond, ~1/2 at a free surface; docs/validation.md)
+               rate whose stress power the energy equation books (G_r = 0.37 on the first ring, 1.16 on
+               the second, 1.06 on the third, the lattice moment 1.0105 beyond; the radial divergence
+               of a uniform expansion, L_rr + C_rr + C_tt, is 1.03 / 1.10 / 1.02 times exact there;
+               docs/validation.md). Keeping the whole sum as G instead made G_r ~ -4 at an outer
+               surface, and this rate compressed an expanding body (tests/test_sph_rz_free_surface.py).
   smoothing    dh/dt   = (h/d) (in-plane divergence of v)
   Balsara      f = |div v| / (|div v| + |curl v| + 1e-4 c/h)
   time step    dt_i = C h / (c_L + 1.2 (alpha c + beta mu_max)),  c_L^2 = c^2 + 4G/(3 rho),
@@ -47,6 +51,7 @@ from numba import njit, prange
 
 from hvisph.materials.jaumann import jaumann_rate
 from hvisph.materials.layout import SHEAR_MODULUS
+from hvisph.sph.kernels import kernel_circumference
 
 
 @njit(cache=True, inline="always")
@@ -129,7 +134,7 @@ def _invert3(m, dim):
 @njit(cache=True, parallel=True)
 def finish_rates(
     x, v, rho, p, S, h, cs, damage, mat, table, acc, lvol, mcorr, gvol, xdiv, dedt, mumax,
-    dim, axisymmetric, normalise, variable_h, alpha, beta, cfl,
+    dim, axisymmetric, kernel, normalise, variable_h, alpha, beta, cfl,
     dlnrho, dS, dh, balsara, dt_particle,
 ):
     """Complete the rates of every real particle from the pair sums (module docstring), in place."""
@@ -154,10 +159,11 @@ def finish_rates(
             hoop = v[i, 1] / r_eff
             # radial hoop force H_r (module docstring): the physical hoop term minus (sigma_i . G_i)_r,
             # the part of the ring-weighted pair sum that stands for (sigma . e_r)_r / (rho r). The axial
-            # part of sigma . e_r / (rho r) = S_zr/(rho r) is exactly what the sum supplies, so there is
-            # no axial correction and the axial momentum stays exact.
-            gz = gvol[i, 0] / (2.0 * math.pi)
-            gr = gvol[i, 1] / (2.0 * math.pi)
+            # part, S_zr G_r/(rho r) for S_zr/(rho r), stays with the pair sum, so the axial momentum
+            # stays exact.
+            c_k = kernel_circumference(kernel, x[i, 1], h[i])
+            gz = gvol[i, 0] * r_eff / c_k
+            gr = gvol[i, 1] * r_eff / c_k
             h_r = (S[i, 1] - S[i, 2] - (S[i, 3] * gz + (S[i, 1] - p[i]) * gr)) / (rho[i] * r_eff)
             acc[i, 1] += h_r
             dedt[i] -= h_r * v[i, 1]

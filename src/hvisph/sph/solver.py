@@ -275,7 +275,7 @@ class SPHSolver:
         finish_rates(
             s.x, s.v, s.rho, s.p, s.S, s.h, s.cs, s.damage, s.mat, self.table, self.acc,
             lvol, mcorr, self.gvol, self.xdiv, self.dedt, self.mumax, self.dim, self.axisymmetric,
-            num.normalized_gradient, num.variable_h, num.av_alpha, num.av_beta, num.cfl,
+            self._pairs.kernel, num.normalized_gradient, num.variable_h, num.av_alpha, num.av_beta, num.cfl,
             self.dlnrho, self.dS, self.dh, self.balsara, self.dt_particle,
         )
 
