@@ -154,19 +154,19 @@ def test_broken_calibration_files_are_refused_naming_the_field(tmp_path):
 
 def test_shipped_calibration_gives_the_equivalent_sphere_of_a_run_at_its_conditions():
     """hvisph spc's equivalent sphere: the shipped calibration whose conditions match the run's (the SPC
-    defaults at 0.3 mm), inverted by hand here from the file's own line; none at other conditions."""
+    defaults at 0.25 mm), inverted by hand here from the file's own line; none at other conditions."""
     import json
 
     from hvisph.config import SPCConfig
     from hvisph.studies.calibration import SHIPPED_DIR, equivalent_sphere_fields
 
-    shipped = json.loads((SHIPPED_DIR / "spc-default-0.3mm.json").read_text())
+    shipped = json.loads((SHIPPED_DIR / "spc-default-0.25mm.json").read_text())
     slope, intercept = shipped["fit"]["slope"], shipped["fit"]["intercept_mm"]
-    cfg = SPCConfig().with_overrides(resolution_mm=0.3)
+    cfg = SPCConfig().with_overrides(resolution_mm=0.25)
     fields = equivalent_sphere_fields(cfg, 20.0)
     d_eq = (20.0 - intercept) / slope
     assert fields["equivalent_sphere_mm"] == pytest.approx(d_eq, rel=1e-12)
     assert fields["mass_ratio"] == pytest.approx((d_eq / 6.0) ** 3, rel=1e-12)
-    assert fields["calibration"] == "spc-default-0.3mm.json"
+    assert fields["calibration"] == "spc-default-0.25mm.json"
     assert equivalent_sphere_fields(cfg.with_overrides(resolution_mm=0.5), 20.0) == {}
     assert equivalent_sphere_fields(cfg.with_overrides(standoff_mm=100.0), 20.0) == {}
