@@ -61,18 +61,17 @@ def test_shock_speed_from_arrival_times(flyer_run):
 
 
 def _plateau(flyer_run):
-    geometry, depth, radius, t, vel, pres = flyer_run
-    p_mean, v_mean, off_axis = [], [], []
+    geometry, depth, _, t, vel, pres = flyer_run
+    p_mean, v_mean = [], []
     for d in (1.0e-3, 2.0e-3, 3.0e-3):
         cols = np.nonzero(np.abs(depth - d) < 0.6 * DX)[0]
         for k in cols:
-            off_axis.append(geometry != "rz" or radius[k] > 2.0 * DX)
             ta = arrival_times(t, vel[:, [k]], 0.5 * UP)[0]
             window = (t > ta + 0.08e-6) & (t < ta + 0.25e-6)
             assert window.sum() > 20
             p_mean.append(pres[window, k].mean())
             v_mean.append(vel[window, k].mean())
-    return geometry, np.array(p_mean), np.array(v_mean), np.array(off_axis)
+    return geometry, np.array(p_mean), np.array(v_mean)
 
 
 def test_plateau_pressure_and_particle_velocity(flyer_run):
@@ -82,13 +81,13 @@ def test_plateau_pressure_and_particle_velocity(flyer_run):
     ringing behind the viscous shock that survives the 0.17 us average (2%). The pressure reference is
     the hydrodynamic Hugoniot; with strength the longitudinal stress carries 2Y/3 ~ 0.25 GPa of the
     jump, which moves p by ~1% at the same up, and the ringing adds ~1%: 3%. Each sampled particle's
-    own average must be within 5% (no particle off the plateau), except in r-z on the first two rings,
-    where the gradient weights of the axis images are not exact (hvisph.sph.pairs; the first ring reads
-    ~13% high, docs/validation.md) -- they still count in the mean.
+    own average must be within 5% (no particle off the plateau), in r-z the first rings too, whose
+    gradient weights are not exact at the axis (hvisph.sph.pairs; the first two rings read ~3% high,
+    docs/validation.md).
     """
-    geometry, p_mean, v_mean, off_axis = _plateau(flyer_run)
+    geometry, p_mean, v_mean = _plateau(flyer_run)
     print(f"{geometry}: plateau p = {p_mean.mean() / 1e9:.3f} GPa (reference {P_H / 1e9:.3f}), "
           f"v = {v_mean.mean():.1f} m/s (reference {UP:.0f})")
     assert p_mean.mean() == pytest.approx(P_H, rel=0.03)
     assert v_mean.mean() == pytest.approx(UP, rel=0.02)
-    assert np.all(np.abs(p_mean[off_axis] / P_H - 1.0) < 0.05)
+    assert np.all(np.abs(p_mean / P_H - 1.0) < 0.05)
