@@ -8,7 +8,8 @@ Wendland C2 (Wendland 1995; Dehnen & Aly 2012), written with support 2h:
     f = (1 - q/2)^4 (2q + 1),       k_2 = 7/(4 pi), k_3 = 21/(16 pi).
 
 Both are normalised so that the integral of W over the plane (d = 2) or space (d = 3) is 1; the tests
-check this by quadrature.
+check this by quadrature. For r-z, :func:`kernel_circumference` gives the mean ring circumference that a
+kernel sum sees near the axis (the weight of the r-z pair sums, hvisph.sph.pairs).
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from numba import njit
 
 CUBIC_SPLINE = 0
