@@ -173,7 +173,7 @@ def pair_sums_sorted(
         xi2 = rec[k, R_X2] if dim == 3 else 0.0
         vi2 = rec[k, R_V2] if dim == 3 else 0.0
         hi = rec[k, R_H]
-        circi = kernel_circumference(kernel, xi1, hi) if axisymmetric else 1.0
+        circi = rec[k, R_RHOAV] * rec[k, R_VW] / rec[k, R_W]     # c_i = (c rho)_i (m/rho)_i / m_i
         csi = rec[k, R_CS]
         rhoi = rec[k, R_RHOAV]
         bali = rec[k, R_BAL]
