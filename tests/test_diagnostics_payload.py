@@ -25,6 +25,7 @@ def flight(tmp_path):
     p.m[:], p.body[:], p.rho[:], p.h[:] = m, body, 2700.0, 1e-4
     p.v[:, 0] = v
     p.e[:] = 1e6                                                       # 1 MJ/kg of heat each
+    p.T[:] = [1000.0, 600.0, 925.0, 1000.0, 1000.0, 300.0]             # rings 0 and 2 land molten (T_melt 925 K)
     writer = SnapshotWriter(tmp_path / "snapshots.h5", "rz")
     for k in range(6):
         p.x[:, 0] = a0 + v * k * DT
@@ -44,6 +45,12 @@ def test_each_landing_particle_counts_once(tmp_path):
     assert pay.internal_energy_j == pytest.approx([3e-6 * 1e6, 7e-6 * 1e6], rel=1e-12)
     assert pay.areal_momentum[0] == pytest.approx(3e-3 / (math.pi * 1e-6), rel=1e-12)
     assert pay.mean_velocity == pytest.approx([1e3, 1e3])
+    assert np.isnan(pay.molten_fraction).all()                         # no melt temperatures given
+    melt = wall_payload(path, wall_face=WALL, from_plane=PLANE, radii=[1e-3, 3e-3], wall_body=2,
+                        melt_temperature=np.array([925.0]))
+    # molten: ring 0 (1 mg, 1000 K) within 1 mm, ring 2 (4 mg, at T_melt) within 3 mm; ring 1 (600 K) solid
+    assert melt.molten_mass_kg == pytest.approx([1e-6, 5e-6], rel=1e-12)
+    assert melt.molten_fraction == pytest.approx([1 / 3, 5 / 7], rel=1e-12)
 
 
 def test_a_model_with_symmetry_planes_holds_a_share_of_each_disc(tmp_path):
@@ -81,5 +88,6 @@ def test_cli_reads_the_planes_from_the_run_config(tmp_path):
     out = json.loads(res.stdout)[0]
     assert out["mass_kg"] == pytest.approx([1e-6]) and out["crater_depth_mm"] is None
     assert out["areal_momentum_kg_m_s"] == pytest.approx([2e-3 / (math.pi * 1e-6)])
+    assert out["molten_fraction"] == [0.0]                             # T = 0 K: far below any melt
     bad = CliRunner().invoke(app, ["payload", str(tmp_path)])
     assert bad.exit_code == 2 and "not a run folder" in bad.output

@@ -18,6 +18,7 @@ def register(app: typer.Typer) -> None:
 def run_payload(run_dir: Path, radii_mm: list[float]) -> dict:
     """The wall payload of one SPC run folder within ``radii_mm``, areal densities in SI, and its crater."""
     from hvisph.diagnostics.payload import wall_payload
+    from hvisph.materials.layout import T_MELT
     from hvisph.scenarios.parts import WALL_BODY, ShieldLayout
 
     layout = ShieldLayout.of(SPCConfig.from_toml(run_dir / "config.toml"))
@@ -25,14 +26,14 @@ def run_payload(run_dir: Path, radii_mm: list[float]) -> dict:
     from_plane = blockers[0].z2 if blockers else layout.cfg.bumper.thickness_m   # the blocker's rear face
     pay = wall_payload(run_dir / "snapshots.h5", wall_face=layout.wall_front, from_plane=from_plane,
                        radii=[r * 1e-3 for r in radii_mm], wall_body=WALL_BODY,
-                       symmetry_planes=len(layout.planes))
+                       symmetry_planes=len(layout.planes), melt_temperature=layout.table[:, T_MELT])
     summary_path = run_dir / "summary.json"
     depth = json.loads(summary_path.read_text())["crater_depth_mm"] if summary_path.exists() else None
     return {"run_dir": str(run_dir), "crater_depth_mm": depth, "radii_mm": list(radii_mm),
             "mass_kg": pay.mass_kg.tolist(), "areal_momentum_kg_m_s": pay.areal_momentum.tolist(),
             "areal_kinetic_energy_j_m2": pay.areal_kinetic_energy.tolist(),
             "areal_internal_energy_j_m2": pay.areal_internal_energy.tolist(),
-            "mean_velocity_m_s": pay.mean_velocity.tolist()}
+            "mean_velocity_m_s": pay.mean_velocity.tolist(), "molten_fraction": pay.molten_fraction.tolist()}
 
 
 def payload(
@@ -40,7 +41,8 @@ def payload(
     radii_mm: str = typer.Option("1,2,3,5", help="disc radii about the axis, comma-separated"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object per run folder, a list"),
 ) -> None:
-    """Mass, momentum and energy (kinetic, internal) per unit area that the debris brings to the rear wall."""
+    """Mass, momentum and energy (kinetic, internal) per unit area that the debris brings to the rear wall,
+    and the molten share of that mass."""
     try:
         radii = [float(w) for w in radii_mm.split(",") if w.strip()]
         if not radii or min(radii) <= 0.0:
@@ -68,4 +70,5 @@ def payload(
             typer.echo(f"  r <= {radius:g} mm: mass {r['mass_kg'][k] * 1e3:.3f} g, momentum "
                        f"{r['areal_momentum_kg_m_s'][k]:.0f} kg/(m s) per area, kinetic "
                        f"{r['areal_kinetic_energy_j_m2'][k] / 1e6:.1f} + internal "
-                       f"{r['areal_internal_energy_j_m2'][k] / 1e6:.1f} MJ/m^2")
+                       f"{r['areal_internal_energy_j_m2'][k] / 1e6:.1f} MJ/m^2, "
+                       f"{100 * r['molten_fraction'][k]:.0f}% molten")

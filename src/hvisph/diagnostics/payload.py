@@ -10,8 +10,10 @@ so every particle that flies freely to the wall is counted once, with its state 
 particles already beyond ``from_plane`` count (the blocker's rear face: what came through the opening).
 Per disc of radius R about the axis: mass M = sum m, axial momentum P = sum m v_a, axial kinetic energy
 K = sum m v_a^2 / 2, internal energy U = sum m e (e from the reference state, the heat of the shock and
-of the plastic work the debris carries), and the areal densities over the disc's area pi R^2 (a 3D model with symmetry planes
-holds 1/2^k of the disc, k the planes through the axis). In r-z every particle is a ring of mass m.
+of the plastic work the debris carries), the molten mass (particles with T >= T_melt of their material, when
+the melt temperatures are given: the share of the payload that lands as liquid, without strength), and the
+areal densities over the disc's area pi R^2 (a 3D model with symmetry planes holds 1/2^k of the disc, k the
+planes through the axis). In r-z every particle is a ring of mass m.
 
 Positions along the axis grow towards the wall (the scenarios' convention: the projectile flies in +a).
 """
@@ -40,6 +42,7 @@ class WallPayload:
     momentum_kg_m_s: np.ndarray
     kinetic_energy_j: np.ndarray
     internal_energy_j: np.ndarray
+    molten_mass_kg: np.ndarray   # nan without melt temperatures
     area_m2: np.ndarray          # the model's share of each disc
 
     @property
@@ -63,12 +66,21 @@ class WallPayload:
         with np.errstate(invalid="ignore", divide="ignore"):
             return self.momentum_kg_m_s / self.mass_kg
 
+    @property
+    def molten_fraction(self) -> np.ndarray:
+        """Molten share of the landing mass within each radius (nan where no mass landed or no melt
+        temperatures were given)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.molten_mass_kg / self.mass_kg
+
 
 def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: float, radii: Sequence[float],
-                 wall_body: int, symmetry_planes: int = 0) -> WallPayload:
+                 wall_body: int, symmetry_planes: int = 0,
+                 melt_temperature: np.ndarray | None = None) -> WallPayload:
     """The :class:`WallPayload` of the run whose snapshot file is ``snapshots`` (module docstring): debris =
     every active particle not of ``wall_body``; ``wall_face`` and ``from_plane`` are axial positions (m),
-    ``symmetry_planes`` the planes through the axis of a 3D model (0 in r-z)."""
+    ``symmetry_planes`` the planes through the axis of a 3D model (0 in r-z), ``melt_temperature`` T_melt
+    per material id (K; the run's material table column)."""
     infos = list_snapshots(snapshots)
     if len(infos) < 2:
         raise ValueError(f"{os.fspath(snapshots)!r}: the payload needs two snapshots or more, found {len(infos)}")
@@ -80,7 +92,8 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: 
         raise ValueError(f"from_plane = {from_plane!r} must lie before wall_face = {wall_face!r}")
     ax = _AXIAL[geometry]
     radii = np.sort(np.asarray(radii, dtype=float))
-    mass, momentum, energy, heat = (np.zeros(radii.size) for _ in range(4))
+    mass, momentum, energy, heat, molten = (np.zeros(radii.size) for _ in range(5))
+    t_melt = None if melt_temperature is None else np.asarray(melt_temperature, dtype=float)
     for now, nxt in zip(infos[:-1], infos[1:]):
         dt = nxt.time_s - now.time_s
         _, s = read_snapshot(snapshots, now.index)
@@ -94,5 +107,9 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: 
         momentum += within @ (m * va)
         energy += within @ (0.5 * m * va * va)
         heat += within @ (m * s["e"][lands])
+        if t_melt is not None:
+            molten += within @ (m * (s["T"][lands] >= t_melt[s["mat"][lands]]))
     area = math.pi * radii**2 / 2.0**symmetry_planes
-    return WallPayload(radii, mass, momentum, energy, heat, area)
+    if t_melt is None:
+        molten[:] = np.nan
+    return WallPayload(radii, mass, momentum, energy, heat, molten, area)
