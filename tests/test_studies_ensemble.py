@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from hvisph.cli import app
 from hvisph.config import SPCConfig
 from hvisph.studies import runners
-from hvisph.studies.ensemble import compare_ensembles, sample_statistics
+from hvisph.studies.ensemble import compare_ensembles, paired_difference, sample_statistics
 
 
 def test_sample_statistics_of_known_numbers():
@@ -38,6 +38,19 @@ def test_welch_test_of_two_known_samples():
     assert c["dof"] == pytest.approx(50.0 / 17.0)
     # two-sided p of |t| = 3.098 at 2.94 dof: between the 0.05 (t = 3.18 at 3 dof) and 0.10 (2.35) levels
     assert 0.05 < c["p_two_sided"] < 0.06
+
+
+def test_paired_difference_drops_the_shared_scatter():
+    # seeds 1-3 common; a - b = 1.0, 1.2, 0.8: mean 1.0, s^2 = (0.04 + 0.04) / 2 = 0.04, SE 0.2 / sqrt 3.
+    # The members themselves scatter by 5 mm (Welch: SE about 4 mm): pairing removes it. Seed 4 is b's only.
+    a = {1: 11.0, 2: 16.2, 3: 20.8}
+    b = {1: 10.0, 2: 15.0, 3: 20.0, 4: 30.0}
+    d = paired_difference(a, b)
+    assert d["n"] == 3 and d["mean"] == pytest.approx(1.0)
+    assert d["standard_error"] == pytest.approx(0.2 / math.sqrt(3.0))
+    assert compare_ensembles(list(a.values()), list(b.values())[:3])["standard_error"] > 3.0
+    with pytest.raises(ValueError, match="two common seeds"):
+        paired_difference({1: 1.0}, {1: 2.0, 2: 3.0})
 
 
 DEPTHS = {1: 10.0, 2: 11.0, 3: 12.0, 4: 13.0}

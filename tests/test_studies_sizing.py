@@ -74,6 +74,7 @@ def test_sizing_end_to_end(tmp_path, monkeypatch):
     assert s["config_field"] == "blocker.opening_radius_mm"
     assert [r["value_mm"] for r in s["runs"]] == VALUES
     assert s["runs"][0]["change_from_largest"] == pytest.approx(abs(law_mm(3.0) - law_mm(8.0)) / law_mm(8.0))
+    assert all(r["change_sem"] is None for r in s["runs"])          # single runs: no pairs
     for name in ("sizing.csv", "sizing.md", "sizing.json", "sizing.png", "catalog.sqlite"):
         assert (out / name).is_file(), name
 
@@ -110,3 +111,7 @@ def test_sizing_of_ensembles_chooses_on_the_means(tmp_path, monkeypatch):
     # the members scatter by +-0.3 mm, their means follow the law: the noiseless choice, 5 mm
     assert s["chosen_mm"] == 5.0 and all(r["members"] == "3/3" for r in s["runs"])
     assert s["runs"][0]["depth_spread_mm"] == pytest.approx(0.3)
+    # every size shifts seed k by the same (k - 2) * 0.3 mm: the paired differences are exact, their
+    # standard error zero, while the means' own standard errors are 0.3 / sqrt(3) mm
+    assert [r["change_sem"] for r in s["runs"][:-1]] == pytest.approx([0.0] * 4, abs=1e-12)
+    assert s["runs"][-1]["change_sem"] is None

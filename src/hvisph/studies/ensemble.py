@@ -13,6 +13,13 @@ and the 95% confidence interval of the mean, mean +- t_{0.975, n-1} s / sqrt(n) 
 (:func:`compare_ensembles`): the difference of the means, its standard error sqrt(s_a^2/n_a + s_b^2/n_b),
 the Welch-Satterthwaite degrees of freedom and the two-sided p-value.
 
+Two ensembles whose members share their projectile lattices seed by seed -- the same projectile in a larger
+or smaller model, as in a sizing study -- are compared pairwise (:func:`paired_difference`): with
+D_k = a_k - b_k over the seeds both have, mean(D) = mean(a) - mean(b) when no member is missing, and its
+standard error s_D / sqrt(n) drops the scatter the two share (the lattice's), leaving what the change
+itself adds: a change of model size is resolved by a few paired members long before two independent
+ensembles' means could tell it.
+
 The convergence, calibration, sizing and equivalence studies take an ``[ensemble]`` table too (members,
 jitter): each of their runs becomes an ensemble (:func:`ensemble_members`). The calibration fits the line
 through every member's point (the fit's scatter and covariance then carry the ensemble spread); the
@@ -67,6 +74,16 @@ def compare_ensembles(a: Sequence[float], b: Sequence[float]) -> dict[str, float
     t = diff / se if se > 0.0 else math.copysign(math.inf, diff)
     return {"difference": diff, "standard_error": se, "t": t, "dof": dof,
             "p_two_sided": float(2.0 * stats.t.sf(abs(t), dof))}
+
+
+def paired_difference(a: Mapping[int, float], b: Mapping[int, float]) -> dict[str, float]:
+    """Mean and standard error of the seed-by-seed differences ``a[k] - b[k]`` over the seeds both map
+    (module docstring), and their count n; at least two common seeds."""
+    common = sorted(set(a) & set(b))
+    if len(common) < 2:
+        raise ValueError(f"a paired difference needs two common seeds or more, got {common}")
+    stat = sample_statistics([a[k] - b[k] for k in common])
+    return {"n": stat["n"], "mean": stat["mean"], "standard_error": stat["standard_error"]}
 
 
 def ensemble_members(configs: Sequence[SPCConfig], members: int, jitter: float) -> list[list[SPCConfig]]:

@@ -11,6 +11,11 @@ the size from which on every larger model digs the same crater as the largest on
 (default 5 %, the paper's convergence criterion). When only the largest size passes, nothing is chosen: the
 crater still changes at the top of the range, and the study says so (extend ``values_mm``).
 
+On ensembles (``[ensemble] members > 1``) d_j is the members' mean, and the change from the largest size
+carries its standard error from the seed-by-seed differences (the members of every size share their
+projectile lattices; :func:`~hvisph.studies.ensemble.paired_difference`), over |d_n|: a change well above it
+is the model size's, one within it is not resolved by the members run.
+
 Growing the opening also grows the SPH core radius to the opening where it is smaller (the SPC config
 requires the core to hold the debris that comes through).
 """
@@ -27,14 +32,16 @@ import numpy as np
 from hvisph.config import SPCConfig
 from hvisph.plots import save_figure, sizing_figure
 from hvisph.studies import runners
-from hvisph.studies.ensemble import ENSEMBLE_ROW_COLUMNS, ensemble_members, ensemble_row, run_ensemble_sweep
+from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, ensemble_members, ensemble_row, paired_difference,
+                                     run_ensemble_sweep)
 from hvisph.studies.study_config import SIZING_PARAMETERS, EnsembleSettings, SizingStudyConfig, SweepSettings
-from hvisph.studies.study_folder import (RUN_COLUMNS, StudyError, build_runs, run_conditions, study_from,
+from hvisph.studies.study_folder import (RUN_COLUMNS, StudyError, build_runs, run_conditions, run_row, study_from,
                                          usable_depth_mm, write_json, write_table)
 from hvisph.studies.sweep import Runner
 
 SIZING_COLUMNS = (("value_mm", "size (mm)"), *RUN_COLUMNS[:2], *ENSEMBLE_ROW_COLUMNS,
-                  ("change_from_largest", "change from the largest"), *RUN_COLUMNS[2:])
+                  ("change_from_largest", "change from the largest"),
+                  ("change_sem", "its standard error (paired by seed)"), *RUN_COLUMNS[2:])
 
 
 def chosen_size(values: Sequence[float], depths: Sequence[float], tolerance: float) -> float | None:
@@ -67,6 +74,21 @@ def _overrides(parameter: str, base: SPCConfig):
     return of
 
 
+def _member_depths(configs: Sequence[SPCConfig], records: Sequence[Mapping[str, Any]]) -> dict[int, float]:
+    """Crater depth (mm) by lattice seed of the members of one size that gave one."""
+    depths = {cfg.projectile.lattice_seed: usable_depth_mm(run_row(r)) for cfg, r in zip(configs, records)}
+    return {seed: d for seed, d in depths.items() if d is not None}
+
+
+def _paired_change_sem(members: Mapping[int, float], largest_members: Mapping[int, float],
+                       largest: float) -> float | None:
+    """Standard error of the change from the largest size, paired by seed, over |d_n| (module docstring);
+    None for single runs or fewer than two common seeds."""
+    if not largest or len(set(members) & set(largest_members)) < 2:
+        return None
+    return paired_difference(members, largest_members)["standard_error"] / abs(largest)
+
+
 def sizing_study(base_cfg: SPCConfig, parameter: str | None = None, values_mm: Sequence[float] | None = None,
                  out_dir: str | os.PathLike | None = None, *, tolerance: float | None = None,
                  sweep: SweepSettings | Mapping[str, Any] | None = None, catalog: str | os.PathLike | None = None,
@@ -88,13 +110,17 @@ def sizing_study(base_cfg: SPCConfig, parameter: str | None = None, values_mm: S
     groups = ensemble_members(configs, study.ensemble.members, study.ensemble.jitter)
     records = run_ensemble_sweep(groups, runner or runners.run_spc_config, study.out_dir, study.sweep, catalog)
     out = Path(study.out_dir)
-    rows = sorted(({"value_mm": v, **ensemble_row(r)} for v, r in zip(study.values_mm, records)),
-                  key=lambda row: row["value_mm"])
-    usable = [row for row in rows if usable_depth_mm(row) is not None]
+    order = np.argsort(study.values_mm)
+    rows = [{"value_mm": study.values_mm[k], **ensemble_row(records[k])} for k in order]
+    members = [_member_depths(groups[k], records[k]) for k in order]
+    usable = [k for k, row in enumerate(rows) if usable_depth_mm(row) is not None]
     if usable:
-        largest = usable_depth_mm(usable[-1])
-        for row in usable:
-            row["change_from_largest"] = abs(usable_depth_mm(row) - largest) / abs(largest) if largest else None
+        top = usable[-1]
+        largest = usable_depth_mm(rows[top])
+        for k in usable:
+            rows[k]["change_from_largest"] = abs(usable_depth_mm(rows[k]) - largest) / abs(largest) if largest else None
+            rows[k]["change_sem"] = None if k == top else _paired_change_sem(members[k], members[top], largest)
+    usable = [rows[k] for k in usable]
     write_table(out / "sizing", rows, SIZING_COLUMNS)
     if len(usable) < 3:
         raise StudyError(f"sizing study: {len(usable)} of {len(rows)} runs gave a crater depth, three are needed; "
