@@ -275,6 +275,17 @@ def test_convergence_figure():
         plots.convergence_figure([0, 2], [1e-3, 2e-3])
 
 
+def test_depth_chart_error_bars_follow_their_points():
+    # unsorted sizes: each bar stays with its own depth (the 8 mm point, 10 mm deep, carries +-0.5 mm)
+    ax = plots.sizing_figure([8.0, 4.0], [10e-3, 9e-3], errors_m=[0.5e-3, 0.2e-3]).axes[0]
+    bars = [c for c in ax.containers if c.get_label() == "± standard error"][0]
+    segments = bars.lines[2][0].get_segments()
+    spans = sorted((float(seg[0, 0]), float(seg[0, 1]), float(seg[1, 1])) for seg in segments)
+    assert spans == [pytest.approx((4.0, 8.8, 9.2)), pytest.approx((8.0, 9.5, 10.5))]
+    with pytest.raises(ValueError, match="errors_m must be >= 0"):
+        plots.sizing_figure([4.0, 8.0], [9e-3, 10e-3], errors_m=[-1e-3, 0.0])
+
+
 def test_calibration_figure():
     dia = np.array([4.0, 5.0, 6.0, 7.0]) * 1e-3
     dep = 0.5 * dia + 1e-3

@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from hvisph.cli import app
 from hvisph.config import SPCConfig
 from hvisph.studies import runners
-from hvisph.studies.ensemble import compare_ensembles, paired_difference, sample_statistics
+from hvisph.studies.ensemble import compare_ensembles, depth_errors_m, paired_difference, sample_statistics
 
 
 def test_sample_statistics_of_known_numbers():
@@ -51,6 +51,11 @@ def test_paired_difference_drops_the_shared_scatter():
     assert compare_ensembles(list(a.values()), list(b.values())[:3])["standard_error"] > 3.0
     with pytest.raises(ValueError, match="two common seeds"):
         paired_difference({1: 1.0}, {1: 2.0, 2: 3.0})
+
+
+def test_depth_error_bars_only_for_ensembles():
+    assert depth_errors_m([{"depth_sem_mm": 0.5}, {"depth_sem_mm": 0.25}]) == pytest.approx([5e-4, 2.5e-4])
+    assert depth_errors_m([{"depth_sem_mm": 0.5}, {"depth_sem_mm": None}]) is None   # a single run among them
 
 
 DEPTHS = {1: 10.0, 2: 11.0, 3: 12.0, 4: 13.0}

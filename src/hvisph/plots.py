@@ -452,19 +452,22 @@ def write_run_figures(run_dir: str | os.PathLike, *, target_body: int = 1, surfa
 
 # ---------------------------------------------------------------------------------------------- studies
 def convergence_figure(n_particles, depths_m, *, tolerance: float = 0.05, title: str | None = None,
-                       xlabel: str = "number of SPH particles") -> Figure:
+                       xlabel: str = "number of SPH particles", errors_m=None) -> Figure:
     """Crater depth (mm) against particle count (log axis), seed paper Fig 5, with the band
     ``(1 +- tolerance)`` times the depth of the finest run (largest count): converged once the depths stay
-    inside it (the paper's criterion: within 5 %)."""
-    fig, ax = _depth_band_chart("n_particles", n_particles, depths_m, tolerance, "finest")
+    inside it (the paper's criterion: within 5 %). ``errors_m``: error bars (e.g. the standard errors of
+    ensemble means), one per depth."""
+    fig, ax = _depth_band_chart("n_particles", n_particles, depths_m, tolerance, "finest", errors_m)
     ax.set_xscale("log")
     _finish_depth_chart(ax, xlabel, title if title is not None else "convergence of the crater depth")
     return fig
 
 
-def _depth_band_chart(x_name: str, x, depths_m, tolerance: float, last: str) -> tuple[Figure, object]:
+def _depth_band_chart(x_name: str, x, depths_m, tolerance: float, last: str,
+                      errors_m=None) -> tuple[Figure, object]:
     """Crater depth (mm) against ``x`` (sorted), with the band ``(1 +- tolerance)`` times the depth at the
-    largest ``x`` (called ``last`` in the legend); returns the figure and its axes."""
+    largest ``x`` (called ``last`` in the legend) and, given ``errors_m`` (>= 0, one per depth), error bars
+    of +- that much; returns the figure and its axes."""
     xs = _as_1d(x_name, x, positive=True)
     d = _as_1d("depths_m", depths_m)
     _same_length(**{x_name: xs, "depths_m": d})
@@ -477,6 +480,13 @@ def _depth_band_chart(x_name: str, x, depths_m, tolerance: float, last: str) -> 
     ax.axhspan((1 - tolerance) * top_mm, (1 + tolerance) * top_mm, color="tab:green", alpha=0.15,
                label=f"{last} ± {tolerance * 100:g} %")
     ax.plot(xs, d * 1e3, marker="o", color="tab:blue", label="crater depth")
+    if errors_m is not None:
+        err = _as_1d("errors_m", errors_m)
+        _same_length(**{"depths_m": d, "errors_m": err})
+        if np.any(err < 0):
+            raise ValueError(f"errors_m must be >= 0, got {err.tolist()}")
+        ax.errorbar(xs, d * 1e3, yerr=err[order] * 1e3, fmt="none", ecolor="tab:blue", capsize=3,
+                    label="± standard error")
     return fig, ax
 
 
@@ -489,11 +499,11 @@ def _finish_depth_chart(ax, xlabel: str, title: str) -> None:
 
 
 def sizing_figure(values_mm, depths_m, *, tolerance: float = 0.05, chosen: float | None = None,
-                  xlabel: str = "size (mm)", title: str | None = None) -> Figure:
+                  xlabel: str = "size (mm)", title: str | None = None, errors_m=None) -> Figure:
     """Crater depth (mm) against a model size (seed paper Fig 3, the blocker opening), with the band
     ``(1 +- tolerance)`` times the depth of the largest size and the chosen size marked (none: the crater
-    still changes at the top of the range)."""
-    fig, ax = _depth_band_chart("values_mm", values_mm, depths_m, tolerance, "largest")
+    still changes at the top of the range); ``errors_m`` as in :func:`convergence_figure`."""
+    fig, ax = _depth_band_chart("values_mm", values_mm, depths_m, tolerance, "largest", errors_m)
     if chosen is not None:
         ax.axvline(chosen, color="tab:red", linestyle="--", label=f"chosen: {chosen:g} mm")
     _finish_depth_chart(ax, xlabel, title if title is not None else "crater depth against model size")

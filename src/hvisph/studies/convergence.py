@@ -40,7 +40,8 @@ from scipy.optimize import brentq
 from hvisph.config import SPCConfig
 from hvisph.plots import convergence_figure, save_figure
 from hvisph.studies import runners
-from hvisph.studies.ensemble import ENSEMBLE_ROW_COLUMNS, ensemble_members, ensemble_row, run_ensemble_sweep
+from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, depth_errors_m, ensemble_members, ensemble_row,
+                                     run_ensemble_sweep)
 from hvisph.studies.study_config import (ConvergenceStudyConfig, EnsembleSettings, PAPER_CONVERGENCE_TOLERANCE,
                                          SweepSettings)
 from hvisph.studies.study_folder import (RUN_COLUMNS, StudyError, build_runs, run_conditions, study_from,
@@ -226,7 +227,7 @@ def convergence_study(base_cfg: SPCConfig, resolutions_mm: Sequence[float] | Non
 def _figure(usable: list[dict], estimate: RichardsonEstimate, tolerance: float, path: Path) -> None:
     """The paper's Fig 5 (depth against particle count, finest +- tolerance), with the extrapolated depth."""
     fig = convergence_figure([row["n_particles"] for row in usable], [usable_depth_mm(r) * 1e-3 for r in usable],
-                             tolerance=tolerance)
+                             tolerance=tolerance, errors_m=depth_errors_m(usable))
     if math.isfinite(estimate.extrapolated):
         ax = fig.axes[0]
         order = f" (p = {estimate.order:.2g})" if math.isfinite(estimate.order) else ""

@@ -144,6 +144,15 @@ def ensemble_row(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def depth_errors_m(rows: Sequence[Mapping[str, Any]]) -> list[float] | None:
+    """The standard errors of the rows' mean depths (m, :func:`ensemble_row`'s ``depth_sem_mm``), for a
+    study figure's error bars; None when any row is a single run."""
+    errors = [row.get("depth_sem_mm") for row in rows]
+    if not errors or not all(isinstance(e, (int, float)) and math.isfinite(e) for e in errors):
+        return None
+    return [e * 1e-3 for e in errors]
+
+
 #: extra columns of a study table whose rows are ensembles
 ENSEMBLE_ROW_COLUMNS = (("members", "members"), ("depth_spread_mm", "depth spread (mm)"),
                         ("depth_sem_mm", "depth standard error (mm)"))

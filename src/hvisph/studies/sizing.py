@@ -32,8 +32,8 @@ import numpy as np
 from hvisph.config import SPCConfig
 from hvisph.plots import save_figure, sizing_figure
 from hvisph.studies import runners
-from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, ensemble_members, ensemble_row, paired_difference,
-                                     run_ensemble_sweep)
+from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, depth_errors_m, ensemble_members, ensemble_row,
+                                     paired_difference, run_ensemble_sweep)
 from hvisph.studies.study_config import SIZING_PARAMETERS, EnsembleSettings, SizingStudyConfig, SweepSettings
 from hvisph.studies.study_folder import (RUN_COLUMNS, StudyError, build_runs, run_conditions, run_row, study_from,
                                          usable_depth_mm, write_json, write_table)
@@ -144,6 +144,6 @@ def sizing_study(base_cfg: SPCConfig, parameter: str | None = None, values_mm: S
     }
     write_json(out / "sizing.json", summary)
     fig = sizing_figure(values, [d * 1e-3 for d in depths], tolerance=study.tolerance, chosen=chosen,
-                        xlabel=f"{study.parameter} (mm)")
+                        xlabel=f"{study.parameter} (mm)", errors_m=depth_errors_m(usable))
     save_figure(fig, out / "sizing.png")
     return summary
