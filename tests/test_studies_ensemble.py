@@ -73,10 +73,10 @@ def test_ensemble_end_to_end(tmp_path, monkeypatch):
     monkeypatch.setattr(runners, "run_spc_config", fake_runner)
     out = tmp_path / "ens"
     res = CliRunner().invoke(app, ["ensemble", "--shape", "sphere", "--members", "4", "--jitter", "0.2",
-                                   "--out", str(out), "--workers", "2", "--json"])
+                                   "--v-km-s", "5", "--out", str(out), "--workers", "2", "--json"])
     assert res.exit_code == 0, res.output
     s = json.loads(res.stdout)
-    assert s["projectile"]["shape"] == "sphere"
+    assert s["projectile"]["shape"] == "sphere" and s["projectile"]["velocity_km_s"] == 5.0
     assert [r["seed"] for r in s["runs"]] == [1, 2, 3, 4]
     assert s["crater_depth_mm"]["mean"] == pytest.approx(11.5)
     assert s["crater_depth_mm"]["std"] == pytest.approx(math.sqrt(5.0 / 3.0))
@@ -85,7 +85,7 @@ def test_ensemble_end_to_end(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("args, field", [(["--members", "1"], "members"), (["--jitter", "0.5"], "jitter"),
-                                         (["--jitter", "0"], "jitter")])
+                                         (["--jitter", "0"], "jitter"), (["--v-km-s", "-2"], "velocity_km_s")])
 def test_bad_ensemble_input_is_refused_before_any_run(tmp_path, args, field):
     res = CliRunner().invoke(app, ["ensemble", *args, "--out", str(tmp_path / "x")])
     assert res.exit_code == 2 and field in res.output

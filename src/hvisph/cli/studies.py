@@ -255,6 +255,7 @@ def ensemble(
     shape: Optional[str] = typer.Option(None, help="projectile shape: sphere | cylinder (default: the config's)"),
     d_mm: Optional[float] = typer.Option(None, help="sphere diameter, or diameter of the equal-mass sphere"),
     ld: Optional[float] = typer.Option(None, help="cylinder length over diameter"),
+    v_km_s: Optional[float] = typer.Option(None, help="impact velocity (default: the config's)"),
     members: Optional[int] = typer.Option(None, help="runs, seeds 1..members (default 8)"),
     jitter: Optional[float] = typer.Option(None, help="lattice jitter in particle spacings (default 0.1)"),
     config: Optional[Path] = typer.Option(None, help="SPC config TOML of the runs (default: the SPC defaults)"),
@@ -272,7 +273,7 @@ def ensemble(
     try:
         base = (_base(config) or EnsembleStudyConfig().spc).with_overrides(**{
             "resolution_mm": resolution_mm, "projectile.shape": shape, "projectile.d_mm": d_mm,
-            "projectile.ld": ld})
+            "projectile.ld": ld, "projectile.velocity_km_s": v_km_s})
         study = study_from(EnsembleStudyConfig, spc=base, members=members, jitter=jitter,
                            out_dir=None if out is None else str(out),
                            sweep=_sweep(scheduler, workers, threads_per_run, journal_mode, retry_failed, as_json))
