@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from hvisph.diagnostics.payload import wall_payload
+from hvisph.diagnostics.payload import Opening, wall_payload
 from hvisph.io.snapshots import SnapshotWriter
 from hvisph.sph.state import Particles
 
-WALL, PLANE, DT = 10e-3, 6e-3, 1e-6          # wall face, blocker plane (m), snapshot interval (s)
+WALL, DT = 10e-3, 1e-6                       # wall face (m), snapshot interval (s)
+HOLE = Opening(z1=5e-3, z2=6e-3, radius=3e-3)  # the blocker's faces and hole
 
 
 def flight(tmp_path):
@@ -36,9 +37,9 @@ def flight(tmp_path):
 
 def test_each_landing_particle_counts_once(tmp_path):
     path, m, v = flight(tmp_path)
-    pay = wall_payload(path, wall_face=WALL, from_plane=PLANE, radii=[1e-3, 3e-3], wall_body=2)
+    pay = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3, 3e-3], wall_body=2)
     # within 1 mm: rings 0 and 1 land (at 3.5 and 1.8 us); within 3 mm also ring 2 (a bumper ring, body 1:
-    # debris too). Ring 3 starts at 0 and is past the plane only after 6 us; ring 4 flies away; ring 5 is wall.
+    # debris too). Ring 3 starts at 0 and would land at 10 us, after the run; ring 4 flies away; ring 5 is wall.
     assert pay.mass_kg == pytest.approx([3e-6, 7e-6], rel=1e-12)
     assert pay.momentum_kg_m_s == pytest.approx([3e-6 * 1e3, 7e-6 * 1e3], rel=1e-12)
     assert pay.kinetic_energy_j == pytest.approx([0.5 * 3e-6 * 1e6, 0.5 * 7e-6 * 1e6], rel=1e-12)
@@ -46,7 +47,7 @@ def test_each_landing_particle_counts_once(tmp_path):
     assert pay.areal_momentum[0] == pytest.approx(3e-3 / (math.pi * 1e-6), rel=1e-12)
     assert pay.mean_velocity == pytest.approx([1e3, 1e3])
     assert np.isnan(pay.molten_fraction).all()                         # no melt temperatures given
-    melt = wall_payload(path, wall_face=WALL, from_plane=PLANE, radii=[1e-3, 3e-3], wall_body=2,
+    melt = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3, 3e-3], wall_body=2,
                         melt_temperature=np.array([925.0]))
     # molten: ring 0 (1 mg, 1000 K) within 1 mm, ring 2 (4 mg, at T_melt) within 3 mm; ring 1 (600 K) solid
     assert melt.molten_mass_kg == pytest.approx([1e-6, 5e-6], rel=1e-12)
@@ -55,12 +56,36 @@ def test_each_landing_particle_counts_once(tmp_path):
 
 def test_a_model_with_symmetry_planes_holds_a_share_of_each_disc(tmp_path):
     path, _, _ = flight(tmp_path)
-    full = wall_payload(path, wall_face=WALL, from_plane=PLANE, radii=[1e-3], wall_body=2)
-    quarter = wall_payload(path, wall_face=WALL, from_plane=PLANE, radii=[1e-3], wall_body=2, symmetry_planes=2)
+    full = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3], wall_body=2)
+    quarter = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3], wall_body=2, symmetry_planes=2)
     assert full.area_m2[0] == pytest.approx(math.pi * 1e-6) and quarter.area_m2[0] == pytest.approx(math.pi * 1e-6 / 4)
     assert quarter.areal_momentum[0] == pytest.approx(4 * full.areal_momentum[0])
-    with pytest.raises(ValueError, match="from_plane"):
-        wall_payload(path, wall_face=PLANE, from_plane=WALL, radii=[1e-3], wall_body=2)
+    with pytest.raises(ValueError, match="must lie before wall_face"):
+        wall_payload(path, wall_face=5.5e-3, opening=HOLE, radii=[1e-3], wall_body=2)
+
+
+def test_fast_debris_counts_through_the_hole_however_sparse_the_snapshots(tmp_path):
+    """Two snapshots 1 us apart, debris at 10-12 km/s flying from in front of the blocker (faces 5 and 6 mm,
+    hole 2 mm) past the wall face (10 mm) in one interval: each ring counts if its straight path passes
+    the hole. Ring 0 (r 0.5 mm) does; ring 1 (r 3 mm) hits the blocker; ring 2 (r 1.5 mm, expanding at
+    2 km/s) is at 1.5 + 2 * 4/12 = 2.17 mm when it meets the front face: blocked; ring 3, in the hole at
+    r 1.9 mm and expanding at 1 km/s, leaves it at 1.95 mm and lands at 1.9 + 4.5/10 = 2.35 mm."""
+    p = Particles.allocate(4, 2)
+    p.m[:], p.rho[:], p.h[:] = np.array([1.0, 2.0, 4.0, 8.0]) * 1e-6, 2700.0, 1e-4
+    p.v[:, 0] = [12e3, 12e3, 12e3, 10e3]
+    p.v[:, 1] = [0.0, 0.0, 2e3, 1e3]
+    p.x[:, 0] = [1e-3, 1e-3, 1e-3, 5.5e-3]
+    p.x[:, 1] = [0.5e-3, 3e-3, 1.5e-3, 1.9e-3]
+    writer = SnapshotWriter(tmp_path / "snapshots.h5", "rz")
+    writer.write(p, 0.0, 0)
+    p.x[:, 0] += p.v[:, 0] * DT
+    writer.write(p, DT, 1)
+    hole = Opening(z1=5e-3, z2=6e-3, radius=2e-3)
+    pay = wall_payload(writer.path, wall_face=WALL, opening=hole, radii=[1e-3, 2.3e-3, 2.4e-3], wall_body=2)
+    assert pay.mass_kg == pytest.approx([1e-6, 1e-6, 9e-6], rel=1e-12)
+    # without a blocker every ring lands: ring 1 within 3 mm, ring 2 at 1.5 + 2 * 9/12 = 3.0 mm
+    free = wall_payload(writer.path, wall_face=WALL, radii=[2.4e-3, 3.01e-3], wall_body=2)
+    assert free.mass_kg == pytest.approx([9e-6, 15e-6], rel=1e-12)
 
 
 def test_cli_reads_the_planes_from_the_run_config(tmp_path):

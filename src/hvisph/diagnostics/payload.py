@@ -1,19 +1,23 @@
 """What reaches the rear wall: mass, axial momentum and kinetic energy of the debris crossing its plane,
 summed over discs about the impact axis, read from a run's snapshots.
 
-Between snapshots at t_k and t_{k+1} a debris particle in free flight (constant velocity v_a > 0 along the
-axis, towards the wall face at a_w) crosses the face exactly when, at t_k,
+Between snapshots at t_k and t_{k+1} a debris particle in free flight (constant velocity v, axial component
+v_a > 0 towards the wall face at a_w) crosses the face exactly when, at t_k,
 
     a_w - v_a (t_{k+1} - t_k) < a <= a_w,
 
-so every particle that flies freely to the wall is counted once, with its state just before it lands. Only
-particles already beyond ``from_plane`` count (the blocker's rear face: what came through the opening).
+so every particle that flies freely to the wall is counted once, with its state just before it lands and
+at the distance from the axis where it lands, however far it flies between two snapshots. With a blocker (an :class:`Opening`, axial faces z1 < z2 and
+hole radius R_h), a particle still in front of its rear face at t_k counts only when its straight path
+passes through the hole: its lateral distance from the opening's axis is at most R_h where the path
+meets z = max(a, z1) and z = z2 (the hole is convex, so a straight path inside it at both ends is inside
+it throughout). That is the debris that came through the opening; what the blocker stops is left out.
 Per disc of radius R about the axis: mass M = sum m, axial momentum P = sum m v_a, axial kinetic energy
 K = sum m v_a^2 / 2, internal energy U = sum m e (e from the reference state, the heat of the shock and
 of the plastic work the debris carries), the molten mass (particles with T >= T_melt of their material, when
 the melt temperatures are given: the share of the payload that lands as liquid, without strength), and the
 areal densities over the disc's area pi R^2 (a 3D model with symmetry planes holds 1/2^k of the disc, k the
-planes through the axis). In r-z every particle is a ring of mass m.
+planes through the axis). In r-z every particle is a ring of mass m, its radius r + v_r t in free flight.
 
 Positions along the axis grow towards the wall (the scenarios' convention: the projectile flies in +a).
 """
@@ -31,6 +35,38 @@ import numpy as np
 from hvisph.io.snapshots import list_snapshots, read_snapshot
 
 _AXIAL = {"rz": 0, "3d": 2}
+
+
+@dataclass(frozen=True)
+class Opening:
+    """The blocker's hole (SI): axial faces ``z1 < z2``, radius, and the x of its axis (3D; 0 in r-z)."""
+
+    z1: float
+    z2: float
+    radius: float
+    centre_x: float = 0.0
+
+
+def _lateral_distance(x: np.ndarray, v: np.ndarray, tau: np.ndarray, geometry: str, centre_x: float) -> np.ndarray:
+    """Distance from the opening's axis after a free flight of ``tau`` (module docstring)."""
+    if geometry == "rz":
+        return np.abs(x[:, 1] + v[:, 1] * tau)
+    return np.hypot(x[:, 0] + v[:, 0] * tau - centre_x, x[:, 1] + v[:, 1] * tau)
+
+
+def _through_opening(x: np.ndarray, v: np.ndarray, ax: int, geometry: str, opening: Opening | None) -> np.ndarray:
+    """Whether each particle's straight path (v_a > 0) passes the blocker through its hole, or starts
+    behind the blocker; all True without a blocker."""
+    a, va = x[:, ax], v[:, ax]
+    if opening is None:
+        return np.ones(a.size, bool)
+    ahead = a < opening.z2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        enter = np.maximum(opening.z1 - a, 0.0) / va
+        leave = (opening.z2 - a) / va
+    inside = ((_lateral_distance(x, v, enter, geometry, opening.centre_x) <= opening.radius)
+              & (_lateral_distance(x, v, leave, geometry, opening.centre_x) <= opening.radius))
+    return ~ahead | inside
 
 
 @dataclass(frozen=True)
@@ -74,13 +110,13 @@ class WallPayload:
             return self.molten_mass_kg / self.mass_kg
 
 
-def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: float, radii: Sequence[float],
-                 wall_body: int, symmetry_planes: int = 0,
+def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, radii: Sequence[float], wall_body: int,
+                 opening: Opening | None = None, symmetry_planes: int = 0,
                  melt_temperature: np.ndarray | None = None) -> WallPayload:
     """The :class:`WallPayload` of the run whose snapshot file is ``snapshots`` (module docstring): debris =
-    every active particle not of ``wall_body``; ``wall_face`` and ``from_plane`` are axial positions (m),
-    ``symmetry_planes`` the planes through the axis of a 3D model (0 in r-z), ``melt_temperature`` T_melt
-    per material id (K; the run's material table column)."""
+    every active particle not of ``wall_body``; ``wall_face`` is an axial position (m), ``opening`` the
+    blocker's hole (None: no blocker), ``symmetry_planes`` the planes through the axis of a 3D model (0 in
+    r-z), ``melt_temperature`` T_melt per material id (K; the run's material table column)."""
     infos = list_snapshots(snapshots)
     if len(infos) < 2:
         raise ValueError(f"{os.fspath(snapshots)!r}: the payload needs two snapshots or more, found {len(infos)}")
@@ -88,8 +124,9 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: 
         geometry = str(f.attrs["geometry"])
     if geometry not in _AXIAL:
         raise ValueError(f"wall payload: geometry {geometry!r} has no impact axis (r-z or 3d)")
-    if not from_plane < wall_face:
-        raise ValueError(f"from_plane = {from_plane!r} must lie before wall_face = {wall_face!r}")
+    if opening is not None and not opening.z1 < opening.z2 < wall_face:
+        raise ValueError(f"the opening's faces z1 = {opening.z1!r} < z2 = {opening.z2!r} must lie before "
+                         f"wall_face = {wall_face!r}")
     ax = _AXIAL[geometry]
     radii = np.sort(np.asarray(radii, dtype=float))
     mass, momentum, energy, heat, molten = (np.zeros(radii.size) for _ in range(5))
@@ -98,10 +135,10 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, from_plane: 
         dt = nxt.time_s - now.time_s
         _, s = read_snapshot(snapshots, now.index)
         a, v = s["x"][:, ax], s["v"][:, ax]
-        lands = (s["active"] & (s["body"] != wall_body) & (v > 0.0) & (a > from_plane) & (a <= wall_face)
-                 & (a > wall_face - v * dt))
-        r = s["x"][lands, 1] if geometry == "rz" else np.hypot(s["x"][lands, 0], s["x"][lands, 1])
+        lands = s["active"] & (s["body"] != wall_body) & (v > 0.0) & (a <= wall_face) & (a > wall_face - v * dt)
+        lands[lands] = _through_opening(s["x"][lands], s["v"][lands], ax, geometry, opening)
         m, va = s["m"][lands], v[lands]
+        r = _lateral_distance(s["x"][lands], s["v"][lands], (wall_face - a[lands]) / va, geometry, 0.0)
         within = r[None, :] <= radii[:, None]
         mass += within @ m
         momentum += within @ (m * va)
