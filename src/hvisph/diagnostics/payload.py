@@ -7,11 +7,12 @@ v_a > 0 towards the wall face at a_w) crosses the face exactly when, at t_k,
     a_w - v_a (t_{k+1} - t_k) < a <= a_w,
 
 so every particle that flies freely to the wall is counted once, with its state just before it lands and
-at the distance from the axis where it lands, however far it flies between two snapshots. With a blocker (an :class:`Opening`, axial faces z1 < z2 and
-hole radius R_h), a particle still in front of its rear face at t_k counts only when its straight path
-passes through the hole: its lateral distance from the opening's axis is at most R_h where the path
-meets z = max(a, z1) and z = z2 (the hole is convex, so a straight path inside it at both ends is inside
-it throughout). That is the debris that came through the opening; what the blocker stops is left out.
+at the distance from the axis where it lands, however far it flies between two snapshots. With a blocker
+(an :class:`Opening`, axial faces z1 < z2 and hole radius R_h), a particle still in front of its rear face
+at t_k counts only when its straight path passes through the hole: its lateral distance from the
+opening's axis is at most R_h where the path meets z = max(a, z1) and z = z2 (the hole is convex, so a
+straight path inside it at both ends is inside it throughout). That is the debris that came through
+the opening; what the blocker stops is left out.
 Per disc of radius R about the axis: mass M = sum m, axial momentum P = sum m v_a, axial kinetic energy
 K = sum m v_a^2 / 2, internal energy U = sum m e (e from the reference state, the heat of the shock and
 of the plastic work the debris carries), the molten mass (particles with T >= T_melt of their material, when
