@@ -6,12 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from hvisph.diagnostics.payload import Opening, wall_payload
+from hvisph.diagnostics.payload import wall_payload
+from hvisph.rigid import RigidBlocker
 from hvisph.io.snapshots import SnapshotWriter
 from hvisph.sph.state import Particles
 
 WALL, DT = 10e-3, 1e-6                       # wall face (m), snapshot interval (s)
-HOLE = Opening(z1=5e-3, z2=6e-3, radius=3e-3)  # the blocker's faces and hole
+HOLE = RigidBlocker(z1=5e-3, z2=6e-3, r_hole=3e-3, r_out=20e-3, dx=1e-4)  # the blocker's faces and hole
 
 
 def flight(tmp_path):
@@ -37,7 +38,7 @@ def flight(tmp_path):
 
 def test_each_landing_particle_counts_once(tmp_path):
     path, m, v = flight(tmp_path)
-    pay = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3, 3e-3], wall_body=2)
+    pay = wall_payload(path, wall_face=WALL, blocker=HOLE, radii=[1e-3, 3e-3], wall_body=2)
     # within 1 mm: rings 0 and 1 land (at 3.5 and 1.8 us); within 3 mm also ring 2 (a bumper ring, body 1:
     # debris too). Ring 3 starts at 0 and would land at 10 us, after the run; ring 4 flies away; ring 5 is wall.
     assert pay.mass_kg == pytest.approx([3e-6, 7e-6], rel=1e-12)
@@ -47,7 +48,7 @@ def test_each_landing_particle_counts_once(tmp_path):
     assert pay.areal_momentum[0] == pytest.approx(3e-3 / (math.pi * 1e-6), rel=1e-12)
     assert pay.mean_velocity == pytest.approx([1e3, 1e3])
     assert np.isnan(pay.molten_fraction).all()                         # no melt temperatures given
-    melt = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3, 3e-3], wall_body=2,
+    melt = wall_payload(path, wall_face=WALL, blocker=HOLE, radii=[1e-3, 3e-3], wall_body=2,
                         melt_temperature=np.array([925.0]))
     # molten: ring 0 (1 mg, 1000 K) within 1 mm, ring 2 (4 mg, at T_melt) within 3 mm; ring 1 (600 K) solid
     assert melt.molten_mass_kg == pytest.approx([1e-6, 5e-6], rel=1e-12)
@@ -56,12 +57,12 @@ def test_each_landing_particle_counts_once(tmp_path):
 
 def test_a_model_with_symmetry_planes_holds_a_share_of_each_disc(tmp_path):
     path, _, _ = flight(tmp_path)
-    full = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3], wall_body=2)
-    quarter = wall_payload(path, wall_face=WALL, opening=HOLE, radii=[1e-3], wall_body=2, symmetry_planes=2)
+    full = wall_payload(path, wall_face=WALL, blocker=HOLE, radii=[1e-3], wall_body=2)
+    quarter = wall_payload(path, wall_face=WALL, blocker=HOLE, radii=[1e-3], wall_body=2, symmetry_planes=2)
     assert full.area_m2[0] == pytest.approx(math.pi * 1e-6) and quarter.area_m2[0] == pytest.approx(math.pi * 1e-6 / 4)
     assert quarter.areal_momentum[0] == pytest.approx(4 * full.areal_momentum[0])
     with pytest.raises(ValueError, match="must lie before wall_face"):
-        wall_payload(path, wall_face=5.5e-3, opening=HOLE, radii=[1e-3], wall_body=2)
+        wall_payload(path, wall_face=5.5e-3, blocker=HOLE, radii=[1e-3], wall_body=2)
 
 
 def test_fast_debris_counts_through_the_hole_however_sparse_the_snapshots(tmp_path):
@@ -80,8 +81,8 @@ def test_fast_debris_counts_through_the_hole_however_sparse_the_snapshots(tmp_pa
     writer.write(p, 0.0, 0)
     p.x[:, 0] += p.v[:, 0] * DT
     writer.write(p, DT, 1)
-    hole = Opening(z1=5e-3, z2=6e-3, radius=2e-3)
-    pay = wall_payload(writer.path, wall_face=WALL, opening=hole, radii=[1e-3, 2.3e-3, 2.4e-3], wall_body=2)
+    hole = RigidBlocker(z1=5e-3, z2=6e-3, r_hole=2e-3, r_out=20e-3, dx=1e-4)
+    pay = wall_payload(writer.path, wall_face=WALL, blocker=hole, radii=[1e-3, 2.3e-3, 2.4e-3], wall_body=2)
     assert pay.mass_kg == pytest.approx([1e-6, 1e-6, 9e-6], rel=1e-12)
     # without a blocker every ring lands: ring 1 within 3 mm, ring 2 at 1.5 + 2 * 9/12 = 3.0 mm
     free = wall_payload(writer.path, wall_face=WALL, radii=[2.4e-3, 3.01e-3], wall_body=2)

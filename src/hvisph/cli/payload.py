@@ -17,14 +17,13 @@ def register(app: typer.Typer) -> None:
 
 def run_payload(run_dir: Path, radii_mm: list[float]) -> dict:
     """The wall payload of one SPC run folder within ``radii_mm``, areal densities in SI, and its crater."""
-    from hvisph.diagnostics.payload import Opening, wall_payload
+    from hvisph.diagnostics.payload import wall_payload
     from hvisph.materials.layout import T_MELT
     from hvisph.scenarios.parts import WALL_BODY, ShieldLayout
 
     layout = ShieldLayout.of(SPCConfig.from_toml(run_dir / "config.toml"))
     blockers = layout.blockers()
-    opening = Opening(blockers[0].z1, blockers[0].z2, blockers[0].r_hole, blockers[0].centre) if blockers else None
-    pay = wall_payload(run_dir / "snapshots.h5", wall_face=layout.wall_front, opening=opening,
+    pay = wall_payload(run_dir / "snapshots.h5", wall_face=layout.wall_front, blocker=blockers[0] if blockers else None,
                        radii=[r * 1e-3 for r in radii_mm], wall_body=WALL_BODY,
                        symmetry_planes=len(layout.planes), melt_temperature=layout.table[:, T_MELT])
     summary_path = run_dir / "summary.json"

@@ -8,11 +8,11 @@ v_a > 0 towards the wall face at a_w) crosses the face exactly when, at t_k,
 
 so every particle that flies freely to the wall is counted once, with its state just before it lands and
 at the distance from the axis where it lands, however far it flies between two snapshots. With a blocker
-(an :class:`Opening`, axial faces z1 < z2 and hole radius R_h), a particle still in front of its rear face
-at t_k counts only when its straight path passes through the hole: its lateral distance from the
-opening's axis is at most R_h where the path meets z = max(a, z1) and z = z2 (the hole is convex, so a
-straight path inside it at both ends is inside it throughout). That is the debris that came through
-the opening; what the blocker stops is left out.
+(a :class:`~hvisph.rigid.RigidBlocker`, axial faces z1 < z2 and hole radius R_h), a particle still in
+front of its rear face at t_k counts only when its straight path passes through the hole: its lateral
+distance from the opening's axis is at most R_h where the path meets z = max(a, z1) and z = z2 (the hole
+is convex, so a straight path inside it at both ends is inside it throughout). That is the debris that
+came through the opening; what the blocker stops is left out.
 Per disc of radius R about the axis: mass M = sum m, axial momentum P = sum m v_a, axial kinetic energy
 K = sum m v_a^2 / 2, internal energy U = sum m e (e from the reference state, the heat of the shock and
 of the plastic work the debris carries), the molten mass (particles with T >= T_melt of their material, when
@@ -34,18 +34,9 @@ import h5py
 import numpy as np
 
 from hvisph.io.snapshots import list_snapshots, read_snapshot
+from hvisph.rigid import RigidBlocker
 
 _AXIAL = {"rz": 0, "3d": 2}
-
-
-@dataclass(frozen=True)
-class Opening:
-    """The blocker's hole (SI): axial faces ``z1 < z2``, radius, and the x of its axis (3D; 0 in r-z)."""
-
-    z1: float
-    z2: float
-    radius: float
-    centre_x: float = 0.0
 
 
 def _lateral_distance(x: np.ndarray, v: np.ndarray, tau: np.ndarray, geometry: str, centre_x: float) -> np.ndarray:
@@ -55,19 +46,17 @@ def _lateral_distance(x: np.ndarray, v: np.ndarray, tau: np.ndarray, geometry: s
     return np.hypot(x[:, 0] + v[:, 0] * tau - centre_x, x[:, 1] + v[:, 1] * tau)
 
 
-def _through_opening(x: np.ndarray, v: np.ndarray, ax: int, geometry: str, opening: Opening | None) -> np.ndarray:
+def _through_opening(x: np.ndarray, v: np.ndarray, ax: int, geometry: str,
+                     blocker: RigidBlocker | None) -> np.ndarray:
     """Whether each particle's straight path (v_a > 0) passes the blocker through its hole, or starts
     behind the blocker; all True without a blocker."""
     a, va = x[:, ax], v[:, ax]
-    if opening is None:
+    if blocker is None:
         return np.ones(a.size, bool)
-    ahead = a < opening.z2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        enter = np.maximum(opening.z1 - a, 0.0) / va
-        leave = (opening.z2 - a) / va
-    inside = ((_lateral_distance(x, v, enter, geometry, opening.centre_x) <= opening.radius)
-              & (_lateral_distance(x, v, leave, geometry, opening.centre_x) <= opening.radius))
-    return ~ahead | inside
+    enter = np.maximum(blocker.z1 - a, 0.0) / va
+    leave = np.maximum(blocker.z2 - a, 0.0) / va
+    return ((_lateral_distance(x, v, enter, geometry, blocker.centre) <= blocker.r_hole)
+            & (_lateral_distance(x, v, leave, geometry, blocker.centre) <= blocker.r_hole)) | (a >= blocker.z2)
 
 
 @dataclass(frozen=True)
@@ -112,12 +101,13 @@ class WallPayload:
 
 
 def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, radii: Sequence[float], wall_body: int,
-                 opening: Opening | None = None, symmetry_planes: int = 0,
+                 blocker: RigidBlocker | None = None, symmetry_planes: int = 0,
                  melt_temperature: np.ndarray | None = None) -> WallPayload:
     """The :class:`WallPayload` of the run whose snapshot file is ``snapshots`` (module docstring): debris =
-    every active particle not of ``wall_body``; ``wall_face`` is an axial position (m), ``opening`` the
-    blocker's hole (None: no blocker), ``symmetry_planes`` the planes through the axis of a 3D model (0 in
-    r-z), ``melt_temperature`` T_melt per material id (K; the run's material table column)."""
+    every active particle not of ``wall_body``; ``wall_face`` is an axial position (m), ``blocker`` the
+    rigid blocker whose hole the debris must pass (None: no blocker), ``symmetry_planes`` the planes
+    through the axis of a 3D model (0 in r-z), ``melt_temperature`` T_melt per material id (K; the run's
+    material table column)."""
     infos = list_snapshots(snapshots)
     if len(infos) < 2:
         raise ValueError(f"{os.fspath(snapshots)!r}: the payload needs two snapshots or more, found {len(infos)}")
@@ -125,9 +115,8 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, radii: Seque
         geometry = str(f.attrs["geometry"])
     if geometry not in _AXIAL:
         raise ValueError(f"wall payload: geometry {geometry!r} has no impact axis (r-z or 3d)")
-    if opening is not None and not opening.z1 < opening.z2 < wall_face:
-        raise ValueError(f"the opening's faces z1 = {opening.z1!r} < z2 = {opening.z2!r} must lie before "
-                         f"wall_face = {wall_face!r}")
+    if blocker is not None and not blocker.z2 < wall_face:
+        raise ValueError(f"the blocker's rear face z2 = {blocker.z2!r} must lie before wall_face = {wall_face!r}")
     ax = _AXIAL[geometry]
     radii = np.sort(np.asarray(radii, dtype=float))
     mass, momentum, energy, heat, molten = (np.zeros(radii.size) for _ in range(5))
@@ -137,7 +126,7 @@ def wall_payload(snapshots: str | os.PathLike, *, wall_face: float, radii: Seque
         _, s = read_snapshot(snapshots, now.index)
         a, v = s["x"][:, ax], s["v"][:, ax]
         lands = s["active"] & (s["body"] != wall_body) & (v > 0.0) & (a <= wall_face) & (a > wall_face - v * dt)
-        lands[lands] = _through_opening(s["x"][lands], s["v"][lands], ax, geometry, opening)
+        lands[lands] = _through_opening(s["x"][lands], s["v"][lands], ax, geometry, blocker)
         m, va = s["m"][lands], v[lands]
         r = _lateral_distance(s["x"][lands], s["v"][lands], (wall_face - a[lands]) / va, geometry, 0.0)
         within = r[None, :] <= radii[:, None]
