@@ -18,7 +18,7 @@ def register(app: typer.Typer) -> None:
 def _member_depths(path: Path) -> dict[int, float]:
     """Crater depth (mm) by seed of the members of an ensemble study folder (or its ensemble.json) that
     gave one; exits with code 2 naming the path when it is not an ensemble study."""
-    from hvisph.studies.study_folder import usable_depth_mm
+    from hvisph.studies.ensemble import depths_by_seed
 
     file = path / "ensemble.json" if path.is_dir() else path
     try:
@@ -30,8 +30,7 @@ def _member_depths(path: Path) -> dict[int, float]:
         typer.echo(f"error: {str(path)!r} is not an ensemble study (a folder with the ensemble.json of "
                    "hvisph ensemble)", err=True)
         raise typer.Exit(2)
-    depths = {int(row["seed"]): usable_depth_mm(row) for row in runs}
-    return {seed: d for seed, d in depths.items() if d is not None}
+    return depths_by_seed([row["seed"] for row in runs], runs)
 
 
 def compare(

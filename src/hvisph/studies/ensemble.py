@@ -86,6 +86,13 @@ def paired_difference(a: Mapping[int, float], b: Mapping[int, float]) -> dict[st
     return {"n": stat["n"], "mean": stat["mean"], "standard_error": stat["standard_error"]}
 
 
+def depths_by_seed(seeds: Sequence[int], rows: Sequence[Mapping[str, Any]]) -> dict[int, float]:
+    """Crater depth (mm) by lattice seed of the members (run-table rows, in the order of ``seeds``) that
+    gave one, for :func:`paired_difference`."""
+    depths = {int(seed): usable_depth_mm(row) for seed, row in zip(seeds, rows)}
+    return {seed: d for seed, d in depths.items() if d is not None}
+
+
 def ensemble_members(configs: Sequence[SPCConfig], members: int, jitter: float) -> list[list[SPCConfig]]:
     """Each of ``configs`` as an ensemble: itself alone (``members = 1``, the regular lattice) or ``members``
     copies on perturbed lattices, seeds 1..members, ``jitter`` spacings (module docstring)."""

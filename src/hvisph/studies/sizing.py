@@ -32,8 +32,8 @@ import numpy as np
 from hvisph.config import SPCConfig
 from hvisph.plots import save_figure, sizing_figure
 from hvisph.studies import runners
-from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, depth_errors_m, ensemble_members, ensemble_row,
-                                     paired_difference, run_ensemble_sweep)
+from hvisph.studies.ensemble import (ENSEMBLE_ROW_COLUMNS, depth_errors_m, depths_by_seed, ensemble_members,
+                                     ensemble_row, paired_difference, run_ensemble_sweep)
 from hvisph.studies.study_config import SIZING_PARAMETERS, EnsembleSettings, SizingStudyConfig, SweepSettings
 from hvisph.studies.study_folder import (RUN_COLUMNS, StudyError, build_runs, run_conditions, run_row, study_from,
                                          usable_depth_mm, write_json, write_table)
@@ -74,12 +74,6 @@ def _overrides(parameter: str, base: SPCConfig):
     return of
 
 
-def _member_depths(configs: Sequence[SPCConfig], records: Sequence[Mapping[str, Any]]) -> dict[int, float]:
-    """Crater depth (mm) by lattice seed of the members of one size that gave one."""
-    depths = {cfg.projectile.lattice_seed: usable_depth_mm(run_row(r)) for cfg, r in zip(configs, records)}
-    return {seed: d for seed, d in depths.items() if d is not None}
-
-
 def _paired_change_sem(members: Mapping[int, float], largest_members: Mapping[int, float],
                        largest: float) -> float | None:
     """Standard error of the change from the largest size, paired by seed, over |d_n| (module docstring);
@@ -112,7 +106,8 @@ def sizing_study(base_cfg: SPCConfig, parameter: str | None = None, values_mm: S
     out = Path(study.out_dir)
     order = np.argsort(study.values_mm)
     rows = [{"value_mm": study.values_mm[k], **ensemble_row(records[k])} for k in order]
-    members = [_member_depths(groups[k], records[k]) for k in order]
+    members = [depths_by_seed([c.projectile.lattice_seed for c in groups[k]], [run_row(r) for r in records[k]])
+               for k in order]
     usable = [k for k, row in enumerate(rows) if usable_depth_mm(row) is not None]
     if usable:
         top = usable[-1]
