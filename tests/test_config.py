@@ -36,7 +36,7 @@ def assert_refused(model, data, path, value, rule):
     assert any(rule in line for line in hits), f"rule {rule!r} not in {hits}"
 
 
-# --- defaults are the paper's SPC model (shared/reference/seed-paper.md, sec. 3.2) ------------------------
+# --- defaults are the paper's SPC model (seed paper sec. 3.2; docs/physics.md, Sources) --------------------
 
 
 def test_spc_defaults_are_the_papers_model():
@@ -352,6 +352,7 @@ ROUND_TRIP = [
     SPCConfig.from_dict({"projectile": {"shape": "sphere", "d_mm": 4.5, "obliquity_deg": 15.0},
                          "blocker": {"mode": "absorb"}, "numerics": {"kernel": "wendland", "threads": 8}}),
     DirectConfig.from_dict({"projectile": {"ld": 1.0 / 3.0, "yaw_deg": 30.0}, "resolution_mm": 0.15,
+                            "numerics": {"max_particles": 100_000_000},   # the budget round-trips too
                             "output": {"out_dir": "runs/with \"quotes\" and µ"}}),
     WhippleConfig.from_dict({"standoff_mm": 100.0, "blocker": {"distance_from_bumper_mm": 80.0}}),
 ]

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hvisph.cli import app
-from hvisph.studies.shot_models import (ShotNotBuilt, ShotSettings, build_shot_model, estimated_particles,
+from hvisph.studies.shot_models import (ShotNotBuilt, ShotSettings, build_shot_model,
                                         library_material, shot_spacing_mm)
 from hvisph.studies.shot_table import (BUILTIN_TABLE, ShotTableError, compile_where, group_series,
                                        read_shot_table, select_shots)
@@ -185,8 +185,6 @@ def test_a_shot_becomes_its_whipple_run(tmp_path):
     dx = 0.8 / 3
     by_hand = (math.pi * 3.18**2 / 8 + 4 * 3.18 * 0.8 + (3.18 + 0.7 * 50.8) * 2.54) / dx**2
     assert model.estimated_particles == math.ceil(by_hand)
-    assert estimated_particles(2.0, 1.0, 4.0, 1.0, 4.0, 1.0, "3d") == math.ceil(
-        math.pi * 8 / 12 + 0.5 * math.pi * (16 + 16))
 
 
 # --- the ballistic-limit search on a synthetic wall (no hydrocode: a runner with a known threshold) -----------

@@ -38,7 +38,9 @@ def _base_config(config: Optional[Path], blocker: Optional[bool], overrides: dic
         data = cfg.model_dump(exclude_unset=True)
         data["blocker"] = {} if blocker else None
         cfg = WhippleConfig.from_dict(data, source="--blocker" if blocker else "--no-blocker")
-    return cfg.with_overrides(**overrides)
+    cfg = cfg.with_overrides(**overrides)
+    cfg.require_budget()
+    return cfg
 
 
 def _projectile_overrides(shape, d_mm, ld, v_km_s, standoff_mm, resolution_mm, t_end_us) -> dict:
@@ -73,8 +75,6 @@ def whipple(
     as_json: bool = AS_JSON,
 ) -> None:
     """Fire a projectile at a Whipple shield (finite rear wall) and report the rear wall's state."""
-    from hvisph.simulation import run_whipple
-
     try:
         cfg = _base_config(config, blocker, {
             **_projectile_overrides(shape, d_mm, ld, v_km_s, standoff_mm, resolution_mm, t_end_us),
@@ -84,6 +84,8 @@ def whipple(
         _refuse(str(exc))
     if cfg.geometry == "planar":
         _refuse("geometry = 'planar': the Whipple scenario is built in 'rz' or '3d' only")
+    from hvisph.simulation import run_whipple   # after the config: a refusal needs no solver
+
     summary = execute_crater_run(run_whipple, cfg, overwrite=overwrite, as_json=as_json)
     if as_json:
         return

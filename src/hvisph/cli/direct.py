@@ -30,13 +30,13 @@ def direct(
     as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object"),
 ) -> None:
     """Fire a projectile at a half-space target and report the crater depth once it stops growing."""
-    from hvisph.simulation import run_direct
-
     cfg = load_run_config(DirectConfig, config, {
         "projectile.shape": shape, "projectile.d_mm": d_mm, "projectile.ld": ld,
         "projectile.velocity_km_s": v_km_s, "resolution_mm": resolution_mm, "t_end_us": t_end_us,
         "geometry": geometry, "material_profile": material_profile,
         "output.out_dir": None if out is None else str(out)})
+    from hvisph.simulation import run_direct   # after the config: a refusal needs no solver
+
     summary = execute_crater_run(run_direct, cfg, overwrite=overwrite, as_json=as_json)
     if not as_json:
         typer.echo(f"crater depth {summary['crater_depth_mm']:.2f} mm (void with the projectile's lining "

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,6 +14,9 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+
+#: seconds between progress updates (a time, not a step count: a large run's first steps take seconds each)
+REFRESH_S = 0.2
 
 #: the --material-profile option of the run commands (config key material_profile)
 MATERIAL_PROFILE = typer.Option(
@@ -32,10 +37,14 @@ def crater_progress(t_end_s: float, enabled: bool = True):
     with Progress(*columns, console=Console(stderr=True), transient=False) as bar:
         task = bar.add_task("run", total=t_end_s * 1e6, t_us=0.0, step=0, depth_mm=0.0, err=0.0)
 
+        last = [-math.inf]
+
         def update(run) -> None:
             s = run.solver
-            if s.step_count % 10:
+            now = time.monotonic()
+            if now - last[0] < REFRESH_S:
                 return
+            last[0] = now
             bar.update(task, completed=s.time * 1e6, t_us=s.time * 1e6, step=s.step_count,
                        depth_mm=run.depth_m * 1e3 if run.depth_m < float("inf") else float("nan"),
                        err=s.energy_error)
@@ -49,8 +58,9 @@ def load_run_config(model, config_file, overrides: dict):
     from hvisph.config import ConfigError
 
     try:
-        cfg = model.from_toml(config_file) if config_file else model()
-        return cfg.with_overrides(**overrides)
+        cfg = (model.from_toml(config_file) if config_file else model()).with_overrides(**overrides)
+        cfg.require_budget()
+        return cfg
     except ConfigError as exc:
         typer.echo(str(exc), err=True)
         raise typer.Exit(2)
@@ -59,14 +69,20 @@ def load_run_config(model, config_file, overrides: dict):
 def execute_crater_run(run: Callable, cfg, *, overwrite: bool, as_json: bool,
                        extra: Callable[[object, dict], dict] | None = None) -> dict:
     """Run ``run(cfg)`` with a progress bar (none with ``--json``, which prints the summary instead);
-    a guard failure or a finished run in the folder exits with status 1 and the message. ``extra(cfg,
+    a guard failure, a finished run in the folder, or a folder in use or that cannot be written (full,
+    no permission) exits with status 1 and the message, one line. ``extra(cfg,
     summary)`` gives fields added to the summary (and to the run folder's summary.json)."""
+    from hvisph.config.budget import estimated_memory_bytes
     from hvisph.simulation import RunFailed
 
+    if not as_json:
+        count = cfg.estimated_particles
+        typer.echo(f"building about {count:,} particles ({estimated_memory_bytes(count, cfg.geometry) / 2**20:,.0f} "
+                   f"MiB planned) at {cfg.resolution_mm:g} mm, geometry {cfg.geometry}", err=True)
     try:
         with crater_progress(cfg.t_end_s, enabled=not as_json) as progress:
             summary = run(cfg, overwrite=overwrite, progress=progress)
-    except (RunFailed, FileExistsError) as exc:
+    except (RunFailed, OSError) as exc:   # OSError: a run folder in use, unwritable or full (io.runfolder)
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(1)
     if extra is not None and (fields := extra(cfg, summary)):

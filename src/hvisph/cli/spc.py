@@ -39,14 +39,14 @@ def spc(
     as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object"),
 ) -> None:
     """Run the SPC model (bumper, blocker, semi-infinite rear wall) and report the crater depth."""
-    from hvisph.simulation import run_spc
-
     cfg = load_run_config(SPCConfig, config, {
         "projectile.shape": shape, "projectile.d_mm": d_mm, "projectile.ld": ld,
         "projectile.velocity_km_s": v_km_s, "projectile.obliquity_deg": obliquity_deg,
         "projectile.yaw_deg": yaw_deg, "standoff_mm": standoff_mm, "resolution_mm": resolution_mm,
         "t_end_us": t_end_us, "material_profile": material_profile,
         "output.out_dir": None if out is None else str(out)})
+    from hvisph.simulation import run_spc   # after the config: a refusal needs no solver
+
     summary = execute_crater_run(run_spc, cfg, overwrite=overwrite, as_json=as_json, extra=_equivalent_sphere)
     if not as_json:
         typer.echo(f"crater depth {summary['crater_depth_mm']:.2f} mm, diameter {summary['crater_diameter_mm']:.2f} mm "

@@ -46,6 +46,9 @@ class NumericsConfig(ConfigModel):
     )
     checkpoint_every_steps: int = Field(500, ge=1)
     threads: int = Field(0, ge=0, description="Numba threads; 0 uses every core")
+    max_particles: int | None = Field(
+        None, ge=1, description="refuse a run estimated above this many SPH particles; left out: what half of this "
+                                "machine's memory holds (hvisph.config.budget)")
 
 
 class OutputConfig(ConfigModel):

@@ -12,8 +12,9 @@ from typing import ClassVar, Literal, Self
 
 from pydantic import Field, model_validator
 
+from hvisph.config import budget
 from hvisph.config.base import ConfigModel, MaterialName, fill_derived, si
-from hvisph.config.errors import Problem, rule_error
+from hvisph.config.errors import ConfigError, Problem, rule_error
 from hvisph.config.parts import (
     BlockerConfig,
     BumperConfig,
@@ -39,7 +40,7 @@ class _RunConfig(ConfigModel):
 
     #: the CLI command of this run, names the default run folder runs/<command>
     command: ClassVar[str]
-    NOT_HASHED: ClassVar = {"output": {"out_dir"}, "numerics": {"threads"}}
+    NOT_HASHED: ClassVar = {"output": {"out_dir"}, "numerics": {"threads", "max_particles"}}
 
     projectile: ProjectileConfig = Field(default_factory=ProjectileConfig)
     resolution_mm: float = Field(0.2, gt=0.0, description="initial particle spacing")
@@ -66,6 +67,28 @@ class _RunConfig(ConfigModel):
             raise rule_error(problems)
         return self
 
+    def require_budget(self) -> None:
+        """Refuse (:class:`ConfigError`) a run whose estimated particles exceed :attr:`max_particles`, on the
+        machine that is to run it, before any lattice is built."""
+        count, limit = self.estimated_particles, self.max_particles
+        if count > limit:
+            gib = budget.estimated_memory_bytes(count, self.geometry) / 2**30
+            where = "" if self.numerics.max_particles is not None else ", left out: half of this machine's memory"
+            raise ConfigError([f"resolution_mm = {self.resolution_mm!r}: about {count:,} SPH particles ({gib:,.1f} "
+                               f"GiB) exceed the budget of {limit:,} (numerics.max_particles{where}): give a "
+                               "coarser resolution_mm, a smaller model, or raise numerics.max_particles"])
+
+    @property
+    def estimated_particles(self) -> int:
+        """SPH particles of this run before any is built (:mod:`hvisph.config.budget`)."""
+        return budget.estimated_particles(self._sph_measures(), self.resolution_mm, self.geometry,
+                                          len(self.mirror_planes))
+
+    @property
+    def max_particles(self) -> int:
+        """The particle budget: ``numerics.max_particles``, or what half of this machine's memory holds."""
+        return self.numerics.max_particles or budget.default_max_particles(self.geometry)
+
     # hooks a kind of run extends (calling super()) ---------------------------------------------------------
     def _derive(self) -> None:
         """Fill the values left out that derive from others (see :func:`~hvisph.config.base.fill_derived`)."""
@@ -82,6 +105,18 @@ class _RunConfig(ConfigModel):
     def _plates(self) -> dict[str, float]:
         """Plates that must hold MIN_PARTICLES_THROUGH_PLATE spacings: dotted field path -> thickness in mm."""
         return {}
+
+    def _sph_measures(self) -> list[float]:
+        """Measure (area in r-z and planar, volume in 3D; :mod:`hvisph.config.budget`) of each SPH body, mm."""
+        p = self.projectile
+        return [budget.projectile_measure_mm(p.shape, p.d_mm, p.ld, self.geometry)]
+
+    @property
+    def mirror_planes(self) -> tuple[int, ...]:
+        """Mirror planes of the 3D model (axis indices): y = 0, and x = 0 too for a normal unyawed impact."""
+        if self.geometry != "3d":
+            return ()
+        return (1,) if self.projectile.oblique else (0, 1)
 
     def _layout_rules(self) -> list[Problem]:
         """Cross-field rules on the sizes of one kind of run."""
@@ -166,6 +201,10 @@ class DirectConfig(_CraterRunConfig):
     def _plates(self) -> dict[str, float]:
         return {**super()._plates(), "target_depth_mm": self.target_depth_mm}
 
+    def _sph_measures(self) -> list[float]:
+        return [*super()._sph_measures(),
+                budget.plate_measure_mm(self.target_radius_mm, self.target_depth_mm, self.geometry)]
+
 
 class _ShieldRunConfig(_RunConfig):
     """Bumper, standoff and rear wall, with a rigid blocker in the standoff.
@@ -185,6 +224,10 @@ class _ShieldRunConfig(_RunConfig):
 
     def _plates(self) -> dict[str, float]:
         return {**super()._plates(), "bumper.thickness_mm": self.bumper.thickness_mm}
+
+    def _sph_measures(self) -> list[float]:
+        b = self.bumper
+        return [*super()._sph_measures(), budget.plate_measure_mm(b.radius_mm, b.thickness_mm, self.geometry)]
 
     def _layout_rules(self) -> list[Problem]:
         problems = super()._layout_rules()
@@ -220,6 +263,11 @@ class SPCConfig(_ShieldRunConfig, _CraterRunConfig):
     def _plates(self) -> dict[str, float]:
         return {**super()._plates(), "rear_wall.sph_core_depth_mm": self.rear_wall.sph_core_depth_mm}
 
+    def _sph_measures(self) -> list[float]:
+        rw = self.rear_wall
+        return [*super()._sph_measures(),
+                budget.plate_measure_mm(rw.sph_core_radius_mm, rw.sph_core_depth_mm, self.geometry)]
+
 
 class WhippleConfig(_ShieldRunConfig):
     """A Whipple shield (bumper, standoff, finite rear wall), for numerical ballistic-limit tests; blocker
@@ -232,3 +280,8 @@ class WhippleConfig(_ShieldRunConfig):
 
     def _plates(self) -> dict[str, float]:
         return {**super()._plates(), "rear_wall.thickness_mm": self.rear_wall.thickness_mm}
+
+    def _sph_measures(self) -> list[float]:
+        rw = self.rear_wall
+        return [*super()._sph_measures(),
+                budget.plate_measure_mm(rw.sph_core_radius_mm, rw.thickness_mm, self.geometry)]

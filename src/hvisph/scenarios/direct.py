@@ -27,20 +27,15 @@ def projectile_shape(d: float, shape: str, ld: float):
     return Sphere(d=d) if shape == "sphere" else Cylinder.equal_mass_to_sphere(d, ld)
 
 
-def mirror_planes(geometry: str, oblique: bool) -> tuple[int, ...]:
-    """Symmetry planes of the 3D model: y = 0 always, x = 0 too when the impact is normal and unyawed."""
-    if geometry != "3d":
-        return ()
-    return (1,) if oblique else (0, 1)
-
-
 def build_direct(cfg: DirectConfig) -> Scenario:
-    """Particles of the direct-impact scenario described by ``cfg``."""
+    """Particles of the direct-impact scenario described by ``cfg``; a config over its
+    particle budget is refused before any lattice is built."""
+    cfg.require_budget()
     geometry = cfg.geometry
     dx = cfg.resolution_m
     pc = cfg.projectile
     oblique = pc.oblique
-    planes = mirror_planes(geometry, oblique)
+    planes = cfg.mirror_planes
     halves = dict(half_x=0 in planes, half_y=1 in planes)
     materials = [pc.material] if pc.material == cfg.target_material else [pc.material, cfg.target_material]
     table = pack_table(materials, cfg.material_profile)

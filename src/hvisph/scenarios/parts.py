@@ -24,7 +24,7 @@ from hvisph.geometry.shapes import Plate, projectile_orientation
 from hvisph.materials.layout import T_REF
 from hvisph.materials.library import load, pack_table
 from hvisph.rigid import RigidBlocker
-from hvisph.scenarios.direct import mirror_planes, projectile_shape
+from hvisph.scenarios.direct import projectile_shape
 from hvisph.sph.state import Particles
 
 PROJECTILE_BODY, BUMPER_BODY, WALL_BODY = 0, 1, 2
@@ -49,7 +49,7 @@ class ShieldLayout:
     def of(cls, cfg) -> "ShieldLayout":
         pc = cfg.projectile
         names = list(dict.fromkeys([pc.material, cfg.bumper.material, cfg.rear_wall.material]))
-        return cls(cfg=cfg, planes=mirror_planes(cfg.geometry, pc.oblique),
+        return cls(cfg=cfg, planes=cfg.mirror_planes,
                    table=pack_table(names, cfg.material_profile),
                    mat={name: k for k, name in enumerate(names)},
                    rho={name: load(name).density_kg_m3 for name in names})

@@ -25,7 +25,9 @@ __all__ = ["BUMPER_BODY", "PROJECTILE_BODY", "WALL_BODY", "build_spc"]
 
 
 def build_spc(cfg: SPCConfig) -> Scenario:
-    """Particles, blocker and FE far field of the SPC scenario described by ``cfg``."""
+    """Particles, blocker and FE far field of the SPC scenario described by ``cfg``; a config over its
+    particle budget is refused before any lattice is built."""
+    cfg.require_budget()
     layout = ShieldLayout.of(cfg)
     rw = cfg.rear_wall
     core_r = whole_spacings(rw.sph_core_radius_m, layout.dx)

@@ -49,7 +49,9 @@ def built_thickness(cfg: WhippleConfig) -> float:
 
 
 def build_whipple(cfg: WhippleConfig) -> WhippleScenario:
-    """Particles, optional blocker and FE ring of the Whipple shield described by ``cfg``."""
+    """Particles, optional blocker and FE ring of the Whipple shield described by ``cfg``; a config over its
+    particle budget is refused before any lattice is built."""
+    cfg.require_budget()
     if cfg.geometry == "planar":
         raise ValueError("geometry = 'planar': the Whipple scenario's FE ring is built in 'rz' or '3d' only")
     layout = ShieldLayout.of(cfg)

@@ -8,8 +8,6 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from hvisph.shielding.limit import BALLISTIC_LIMIT_KM_S, HYPERVELOCITY_LIMIT_KM_S, ballistic_limit
 from hvisph.shielding.validity import capped_obliquity_deg, require_obliquity, require_positive
@@ -81,6 +79,9 @@ def ballistic_limit_curve(
 def plot_ballistic_limit_curve(curve: BallisticLimitCurve, out_path: str | Path) -> Path:
     """Write the curve as a PNG (Agg canvas, no pyplot state): one line per obliquity, regime
     boundaries marked by circles on each line and dotted verticals."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg   # imported here: the CLI starts without it
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(7.0, 4.5), layout="constrained")
     FigureCanvasAgg(figure)
     axes = figure.add_subplot()

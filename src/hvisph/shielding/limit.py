@@ -30,7 +30,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hvisph.shielding.crater import PERFORATION_FACTOR, crater_depth_cgs
 from hvisph.shielding.design import bumper_coefficient, rear_wall_thickness_cgs
@@ -208,6 +207,9 @@ def _dc_hypervelocity(shield: _Shield, vn: float, thin_bumper: bool) -> tuple[fl
         raise RuntimeError(
             f"thin-bumper dc: no root of d = dc0 F2*(d)^(-2/3) bracketed near dc0 = {dc0:g} cm"
         )
+    # imported here: scipy.optimize takes ~0.5 s to import, and the CLI starts without it
+    from scipy.optimize import brentq
+
     dc = brentq(residual, grid[first - 1], grid[first], xtol=1e-12, rtol=1e-12)
     return dc, _f2_star(shield, dc)
 

@@ -17,7 +17,8 @@ projectile diameter d, bumper t_b, clear standoff S, wall t_w, speed v:
   of v) arrives and the wall has time to fail or settle (the run stops earlier on either);
 * the standoff of the table is taken as the clear gap bumper rear face - wall front face (the database
   does not say which spacing it gives; the two differ by t_b, 2% of S for the median shot);
-* budget: the particle count is estimated from these sizes before anything is built; a shot above
+* budget: the particle count is estimated from these sizes before anything is built (the run config's
+  estimate, :mod:`hvisph.config.budget`); a shot above
   ``max_particles`` is reported as not built, with the count.
 """
 
@@ -128,17 +129,6 @@ def shot_spacing_mm(shot: Shot, settings: ShotSettings, wall_thick_mm: float | N
                shot.proj_diam_mm / PARTICLES_ACROSS_PROJECTILE)
 
 
-def estimated_particles(d_mm: float, tb_mm: float, rb_mm: float, tw_mm: float, rc_mm: float, dx_mm: float,
-                        geometry: str) -> int:
-    """Particles of a Whipple model before it is built: r-z counts areas of the meridian half-plane
-    (sphere pi d^2/8, plates radius x thickness) over dx^2; 3D a half model's volumes over dx^3."""
-    if geometry == "rz":
-        area = math.pi * d_mm**2 / 8.0 + rb_mm * tb_mm + rc_mm * tw_mm
-        return int(math.ceil(area / dx_mm**2))
-    volume = math.pi * d_mm**3 / 12.0 + 0.5 * math.pi * (rb_mm**2 * tb_mm + rc_mm**2 * tw_mm)
-    return int(math.ceil(volume / dx_mm**3))
-
-
 def build_shot_model(shot: Shot, settings: ShotSettings, *, wall_thick_mm: float | None = None,
                      velocity_km_s: float | None = None, spacing_mm: float | None = None) -> ShotModel:
     """The Whipple run of ``shot`` (module docstring). ``wall_thick_mm`` / ``velocity_km_s`` replace the
@@ -165,10 +155,6 @@ def build_shot_model(shot: Shot, settings: ShotSettings, *, wall_thick_mm: float
     dx = shot_spacing_mm(shot, settings, tw) if spacing_mm is None else spacing_mm
     rb = BUMPER_RADIUS_IN_D * d
     rc = d + CLOUD_SPREAD * s + (s * math.tan(math.radians(shot.angle_deg)) if shot.angle_deg > 0 else 0.0)
-    count = estimated_particles(d, tb, rb, tw, rc, dx, settings.geometry)
-    if count > settings.max_particles:
-        raise ShotNotBuilt(f"about {count:,} particles at {dx:.4g} mm (budget {settings.max_particles:,}: raise "
-                           "--max-particles or give a coarser --resolution-mm)")
     built_tw = whole_spacings(tw, dx)
     if abs(built_tw - tw) > 0.05 * tw:
         notes.append(f"wall {tw:g} mm is built as {built_tw:.4g} mm (whole spacings of {dx:.4g} mm)")
@@ -192,4 +178,8 @@ def build_shot_model(shot: Shot, settings: ShotSettings, *, wall_thick_mm: float
         config = WhippleConfig.from_dict(data, source=f"shot {shot.label}")
     except ConfigError as exc:
         raise ShotNotBuilt(" ".join(exc.problems)) from None
+    count = config.estimated_particles
+    if count > settings.max_particles:
+        raise ShotNotBuilt(f"about {count:,} particles at {dx:.4g} mm (budget {settings.max_particles:,}: raise "
+                           "--max-particles or give a coarser --resolution-mm)")
     return ShotModel(shot=shot, config=config, materials=materials, notes=tuple(notes), estimated_particles=count)
