@@ -41,7 +41,7 @@ def sensor_record(solver, z_s, t_end):
     return np.array(times), np.array(v)
 
 
-def reflection(end: str):
+def reflection(end: str, width: float = 4.0, z_s_dx: float = 40.5):
     """Incident amplitude and the largest reflected one at a sensor in front of the end of a 60 dx SPH column.
 
     The end (z_j = 60 dx) is an SPH-FE joint or a free surface (``end``). The reflection is read as the
@@ -49,11 +49,12 @@ def reflection(end: str):
     histories do not share is what the end sent back. Pulse at z_p = 30 dx, sensor at z_s = 40.5 dx: the
     +z half passes at t1 = 10.5 dx/c, the end's reflection returns at t2 = (2 z_j - z_p - z_s)/c =
     49.5 dx/c; window +-12 dx/c. Outside it: the reflection of the -z half from the front face
-    ((z_p + z_s)/c = 70.5 dx/c) and the lateral release from the end's corner (> 90 dx/c)."""
-    z_p, z_s, z_j = 30 * DX, 40.5 * DX, 60 * DX
+    ((z_p + z_s)/c = 70.5 dx/c) and the lateral release from the end's corner (> 90 dx/c). ``width`` (dx)
+    and ``z_s_dx`` vary the pulse and the sensor for the study in ``__main__``."""
+    z_p, z_s, z_j = 30 * DX, z_s_dx * DX, 60 * DX
     t1, t2, w = (z_s - z_p) / C_L, (2 * z_j - z_p - z_s) / C_L, 12 * DX / C_L
-    t, v = sensor_record(column(60, end == "joint", z_p), z_s, t2 + w)
-    t0, v0 = sensor_record(column(120, False, z_p), z_s, t2 + w)
+    t, v = sensor_record(column(60, end == "joint", z_p, width), z_s, t2 + w)
+    t0, v0 = sensor_record(column(120, False, z_p, width), z_s, t2 + w)
     diff = v - np.interp(t, t0, v0)
     return np.abs(v[np.abs(t - t1) < w]).max(), np.abs(diff[np.abs(t - t2) < w]).max()
 
@@ -65,10 +66,18 @@ def test_free_end_reflects_the_pulse():
     assert ref > 0.6 * inc
 
 
-def test_pulse_crosses_the_joint_with_under_5_percent_reflection():
-    """Measured 0.7% (docs/validation.md): the joint is as transparent as the SPH column itself."""
+#: bound on the joint's reflected amplitude over the incident one. Measured (``python tests/test_coupling.py``,
+#: docs/validation.md "SPH-FE joint"): 0.75% for this pulse (4 dx), 0.62% at 8 dx, 0.82% at 2 dx (the
+#: narrowest pulse the lattice carries), +-0.03% over sensor positions +-1 dx. The bound is the largest of
+#: these rounded up to 1%: a change to the joint that reflects more than any pulse did fails, a fix can only
+#: pass it more easily (the reflection is a known error, not a value to pin).
+JOINT_REFLECTION_BOUND = 0.01
+
+
+def test_pulse_crosses_the_joint_with_under_1_percent_reflection():
+    """The joint reflects under JOINT_REFLECTION_BOUND of the incident amplitude, against 80% for a free end."""
     inc, ref = reflection("joint")
-    assert ref < 0.05 * inc
+    assert ref < JOINT_REFLECTION_BOUND * inc
 
 
 def test_axial_momentum_is_exact_across_the_joint():
@@ -85,6 +94,8 @@ def test_axial_momentum_is_exact_across_the_joint():
 
 
 if __name__ == "__main__":
-    for end in ("free", "joint"):
-        inc, ref = reflection(end)
-        print(end, "incident", inc, "reflected", ref, "ratio", ref / inc)
+    # the study behind JOINT_REFLECTION_BOUND: pulse widths 2-8 dx, sensor moved by +-1 dx
+    for end, width, z_s_dx in (("free", 4.0, 40.5), ("joint", 4.0, 40.5), ("joint", 8.0, 40.5),
+                               ("joint", 2.0, 40.5), ("joint", 4.0, 39.5), ("joint", 4.0, 41.5)):
+        inc, ref = reflection(end, width, z_s_dx)
+        print(f"{end:5s} pulse {width:g} dx, sensor {z_s_dx:g} dx: reflected / incident {ref / inc:.4f}")
