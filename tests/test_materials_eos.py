@@ -14,7 +14,8 @@ AL6061 = library.load("al6061-t6").pack()
 AL2024 = library.load("al2024-t4").pack()
 TILL = library.load("al-tillotson").pack()
 
-# Table 1 (6061-T6) and the Melosh Tillotson aluminium, typed from shared/reference/materials.md
+# Table 1 of the seed paper (6061-T6) and the Tillotson aluminium of H. J. Melosh, Impact Cratering: A Geologic
+# Process, Oxford University Press (1989), E_iv = 3.0 and E_cv = 13.9 MJ/kg (docs/materials.md, "Constants")
 RHO0, C1, S1, G0 = 2703.0, 5240.0, 1.4, 1.97
 T_RHO0, T_A, T_B, T_a, T_b, T_E0, T_EIV, T_ECV = 2700.0, 75.2e9, 65.0e9, 0.5, 1.63, 5e6, 3e6, 13.9e6
 

@@ -59,7 +59,7 @@ def test_al6061_pack_is_table_1_in_si():
 
 def test_al2024_and_tillotson_pack():
     row = library.load("al2024-t4").pack()
-    # shared/reference/materials.md, Al 2024-T4
+    # docs/materials.md, "Constants" and "Where each constant comes from", al2024-t4 (survey values, [R])
     assert (row[layout.RHO0], row[layout.MG_C0], row[layout.MG_S1], row[layout.MG_GAMMA0]) == (
         2785.0, 5328.0, 1.338, 2.0)
     assert row[layout.SHEAR_MODULUS] == pytest.approx(27.6e9)

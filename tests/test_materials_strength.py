@@ -11,7 +11,7 @@ from hvisph.materials.layout import STRENGTH_ELASTIC, STRENGTH_KIND, STRENGTH_NO
 
 AL6061 = library.load("al6061-t6").pack()
 AL2024 = library.load("al2024-t4").pack()
-# Table 1 of the seed paper (shared/reference/materials.md)
+# Table 1 of the seed paper (docs/materials.md, "Constants", al6061-t6; docs/physics.md section 3.1)
 A, B, N, C, M, TR, TM = 324e6, 114e6, 0.42, 0.002, 1.34, 293.0, 925.0
 G, RHO0, C1 = 26e9, 2703.0, 5240.0
 

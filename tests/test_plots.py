@@ -5,6 +5,11 @@ A tiny real run (r-z, 6 mm sphere at 7 km/s into an 8 mm x 8 mm aluminium target
 particles are drawn where (the r-z section mirrored, the 3D slab, the crater window of an undisturbed
 lattice whose particle positions are known from the lattice rule ``(k + 1/2) dx``), the axis labels and
 units, the marked depth, the plotted history columns, and the PNG pixel size ``figsize * dpi``.
+
+The bodies are named by their roles: a synthetic SPC run folder (the SPC model's t = 0 state at 0.5 mm,
+built by its own scenario builder, written as config.toml + one snapshot, no stepping) checks that the
+roles and the rigid blocker come from what the run folder records, that the legends read them (never
+``body <id>``), and that the blocker's drawn outline lies on the solver's own blocker surface (phi = 0).
 """
 
 from __future__ import annotations
@@ -13,19 +18,23 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from matplotlib.collections import EllipseCollection
 from matplotlib.image import imread
+from matplotlib.patches import Polygon
 from matplotlib.text import Annotation
 
 from hvisph import plots
-from hvisph.config import DirectConfig
+from hvisph.config import DirectConfig, SPCConfig
 from hvisph.geometry.fill import fill_body
 from hvisph.geometry.shapes import Plate
 from hvisph.io.history import read_history
-from hvisph.io.snapshots import list_snapshots, read_snapshot
+from hvisph.io.snapshots import SnapshotWriter, list_snapshots, read_snapshot
+from hvisph.rigid import RigidBlocker
+from hvisph.scenarios.spc import build_spc
 from hvisph.simulation import run_direct
 
 DX = 1.0e-3            # resolution_mm of the run below
@@ -53,6 +62,26 @@ def last(run_dir):
     return read_snapshot(run_dir / "snapshots.h5", -1)[1]
 
 
+@pytest.fixture(scope="module")
+def spc_dir(tmp_path_factory):
+    """A run folder of the SPC model as a run leaves it at t = 0: its config.toml and one snapshot."""
+    out = tmp_path_factory.mktemp("plots_spc") / "run"
+    out.mkdir()
+    cfg = SPCConfig().with_overrides(**{"resolution_mm": 0.5, "output.out_dir": str(out)})
+    (out / "config.toml").write_text(cfg.to_toml(), encoding="utf-8")
+    sc = build_spc(cfg)
+    SnapshotWriter(out / "snapshots.h5", sc.geometry).write(sc.particles, 0.0, 0)
+    return out
+
+
+def legend_texts(ax) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def blockers_of(ax) -> list[Polygon]:
+    return [p for p in ax.patches if isinstance(p, Polygon) and p.get_label() == plots.BLOCKER_LABEL]
+
+
 def particles_of(ax, label: str) -> EllipseCollection:
     found = [c for c in ax.collections if isinstance(c, EllipseCollection) and c.get_label() == label]
     assert len(found) == 1, [c.get_label() for c in ax.collections]
@@ -78,8 +107,9 @@ def test_particle_spacing_of_a_lattice_is_its_dx(first):
 
 
 # ---------------------------------------------------------------------------------------------- debris
-def test_debris_cloud_rz_is_the_mirrored_full_section(last):
-    fig = plots.debris_cloud_figure(last, "rz", title="t = 1 us")
+def test_debris_cloud_rz_is_the_mirrored_full_section(run_dir, last):
+    roles = plots.run_bodies(run_dir).roles
+    fig = plots.debris_cloud_figure(last, "rz", title="t = 1 us", body_labels=roles)
     ax = fig.axes[0]
     col = particles_of(ax, "particles")
     pts = col.get_offsets()
@@ -95,7 +125,8 @@ def test_debris_cloud_rz_is_the_mirrored_full_section(last):
     np.testing.assert_allclose(particles_of(given, "particles").get_widths(), 1.0)
     assert ax.get_xlabel() == "z (mm)" and ax.get_ylabel() == "r (mm)" and ax.get_title() == "t = 1 us"
     assert ax.get_aspect() == 1.0
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["body 0", "body 1"]
+    assert legend_texts(ax) == ["projectile", "target"]       # the direct run's bodies by role
+    assert not blockers_of(ax)                                 # a direct run has no blocker
     # one colour per body
     colours = col.get_facecolor()
     body = np.concatenate([last["body"][last["active"]]] * 2)
@@ -132,7 +163,7 @@ def test_debris_cloud_3d_shows_the_slab_at_the_symmetry_plane():
     assert pts.shape == (40, 2)
     np.testing.assert_allclose(np.unique(np.round(pts[:, 1], 9)), np.arange(-4.5, 5.0, 1.0))
     assert ax.get_xlabel() == "z (mm)" and ax.get_ylabel() == "x (mm)"
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["wall"]
+    assert legend_texts(ax) == ["wall"]
 
 
 def test_debris_cloud_rejects_bad_input(last):
@@ -181,7 +212,8 @@ def test_crater_section_depth_is_independent_of_the_impact_direction(first):
 def test_crater_section_marks_the_measured_depth(run_dir, last):
     depth_m = json.loads((run_dir / "summary.json").read_text())["crater_depth_mm"] * 1e-3
     assert 0 < depth_m < TARGET_DEPTH
-    fig = plots.crater_section_figure(last, "rz", 1, 0.0, 1, depth_m=depth_m)
+    roles = plots.run_bodies(run_dir).roles
+    fig = plots.crater_section_figure(last, "rz", 1, 0.0, 1, depth_m=depth_m, body_labels=roles)
     ax = fig.axes[0]
     notes = [a for a in ax.texts if isinstance(a, Annotation)]
     arrow = [a for a in notes if a.arrow_patch is not None]
@@ -191,8 +223,10 @@ def test_crater_section_marks_the_measured_depth(run_dir, last):
     # the window reaches below the floor and above the surface (rim, ejecta)
     bottom, top = ax.get_ylim()
     assert bottom > depth_m * 1e3 and top < 0.0
-    # the grey particles are the projectile's (body 0), those within the window
+    # the grey particles are the projectile's (body 0), those within the window, named by role
     assert len(particles_of(ax, "other bodies").get_offsets()) <= 2 * int((last["body"] == 0).sum())
+    assert legend_texts(ax) == ["original surface", "projectile"]
+    assert ax.get_title() == "crater in the target"
 
 
 def test_crater_section_perforated_and_bad_input(last):
@@ -254,6 +288,146 @@ def test_write_run_figures(run_dir):
 def test_write_run_figures_needs_snapshots(tmp_path):
     with pytest.raises(FileNotFoundError, match="snapshots.h5"):
         plots.write_run_figures(tmp_path)
+
+
+def captured_figures(monkeypatch, run_dir, **kwargs) -> dict:
+    """The figures :func:`plots.write_run_figures` saves, by file name (saved as usual too)."""
+    figures = {}
+    save = plots.save_figure
+
+    def keep(fig, path):
+        figures[Path(path).name] = fig
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    plots.write_run_figures(run_dir, **kwargs)
+    return figures
+
+
+def all_texts(fig) -> list[str]:
+    """Every legend entry, title and axis label of ``fig``."""
+    out = []
+    for ax in fig.axes:
+        out += [ax.get_title(), ax.get_xlabel(), ax.get_ylabel()]
+        if ax.get_legend() is not None:
+            out += legend_texts(ax)
+    return out
+
+
+def test_run_figures_name_the_direct_bodies_by_role(run_dir, monkeypatch):
+    bodies = plots.run_bodies(run_dir)
+    assert (bodies.kind, bodies.blockers, bodies.target_body, bodies.surface, bodies.into) == \
+        ("direct", (), 1, 0.0, 1)
+    assert bodies.roles == {0: "projectile", 1: "target"}
+    figures = captured_figures(monkeypatch, run_dir)
+    debris = [f for name, f in figures.items() if name.startswith("debris_")]
+    assert len(debris) == 4
+    for fig in debris:
+        assert legend_texts(fig.axes[0]) == ["projectile", "target"]
+    crater = figures["crater_section.png"].axes[0]
+    assert legend_texts(crater) == ["original surface", "projectile"]
+    assert crater.get_title().startswith("crater in the target, t = ")
+    assert not any("body" in t for f in figures.values() for t in all_texts(f))
+
+
+# ---------------------------------------------------------------------------------------------- roles, blocker
+def test_run_bodies_of_an_spc_run_are_its_builders(spc_dir):
+    # roles, blocker and crater target read back from config.toml are those the SPC builder used
+    bodies = plots.run_bodies(spc_dir)
+    sc = build_spc(SPCConfig.from_toml(spc_dir / "config.toml"))
+    assert bodies.kind == "spc"
+    assert bodies.roles == {0: "projectile", 1: "bumper", 2: "rear wall"}
+    assert set(bodies.roles) == set(np.unique(sc.particles.body).tolist())
+    (blocker,), (built,) = bodies.blockers, sc.rigid_bodies
+    shape = ("z1", "z2", "r_hole", "r_out", "corner_radius", "centre", "geometry")
+    assert [getattr(blocker, k) for k in shape] == [getattr(built, k) for k in shape]
+    assert (bodies.target_body, bodies.surface, bodies.into) == (sc.target_body, sc.frame.surface, sc.frame.into)
+    # the kinds told apart by their tables alone
+    assert plots.run_kind({"target_material": "al6061-t6"}) == "direct"
+    assert plots.run_kind({"bumper": {}, "rear_wall": {"thickness_mm": 8.79}}) == "whipple"
+    assert plots.run_kind({"bumper": {}, "rear_wall": {"sph_core_depth_mm": 30.0}}) == "spc"
+    assert plots.run_bodies(spc_dir / "nowhere") == plots.RunBodies()
+
+
+def test_spc_debris_figure_names_roles_and_draws_the_blocker(spc_dir):
+    bodies = plots.run_bodies(spc_dir)
+    (blocker,) = bodies.blockers
+    _, arrays = read_snapshot(spc_dir / "snapshots.h5", 0)
+    ax = plots.debris_cloud_figure(arrays, "rz", body_labels=bodies.roles, blockers=bodies.blockers).axes[0]
+    assert legend_texts(ax) == ["projectile", "bumper", "rear wall", "blocker"]
+    drawn = blockers_of(ax)
+    assert len(drawn) == 2                               # the annulus at r and its mirror at -r
+    upper, lower = (p.get_xy() * 1e-3 for p in drawn)    # mm -> m
+    assert np.all(upper[:, 1] > 0) and np.all(lower[:, 1] < 0)
+    # every vertex lies on the solver's blocker surface phi = 0, at (z, |r|)
+    for xy in (upper, lower):
+        phi = blocker.signed_distance(np.column_stack([xy[:, 0], np.abs(xy[:, 1])]))
+        np.testing.assert_allclose(phi, 0.0, atol=1e-12)
+    # it spans the blocker's section: z1..z2 axially, r_hole..r_out radially, and is in view
+    assert (upper[:, 0].min(), upper[:, 0].max()) == pytest.approx((blocker.z1, blocker.z2))
+    assert (upper[:, 1].min(), upper[:, 1].max()) == pytest.approx((blocker.r_hole, blocker.r_out))
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 <= blocker.z1 * 1e3 and blocker.z2 * 1e3 <= x1
+    assert y0 <= -blocker.r_out * 1e3 and blocker.r_out * 1e3 <= y1
+    # without the mirror only the half-plane r >= 0 is drawn, blocker included
+    half = plots.debris_cloud_figure(arrays, "rz", body_labels=bodies.roles, blockers=bodies.blockers,
+                                     mirror=False).axes[0]
+    assert len(blockers_of(half)) == 1 and np.all(blockers_of(half)[0].get_xy()[:, 1] > 0)
+    # coloured by a scalar the blocker is still drawn and named
+    damage = plots.debris_cloud_figure(arrays, "rz", color_by="damage", blockers=bodies.blockers).axes[0]
+    assert len(blockers_of(damage)) == 2 and legend_texts(damage) == ["blocker"]
+
+
+def test_spc_run_figures_read_roles_and_blocker_from_the_folder(spc_dir, monkeypatch):
+    # no target given: the SPC rear wall (body 2, face at the bumper's rear face + standoff) from config.toml
+    figures = captured_figures(monkeypatch, spc_dir)
+    assert sorted(figures) == ["crater_section.png", "debris_t00000.000us.png"]
+    debris = figures["debris_t00000.000us.png"].axes[0]
+    assert legend_texts(debris) == ["projectile", "bumper", "rear wall", "blocker"]
+    assert len(blockers_of(debris)) == 2
+    crater = figures["crater_section.png"].axes[0]
+    assert crater.get_title().startswith("crater in the rear wall")
+    # the projectile and bumper lie far in front of the wall, outside the window: not named
+    assert legend_texts(crater) == ["original surface"]
+    # the undisturbed wall lies below its original surface: depths 0 .. core depth
+    depths = particles_of(crater, "target").get_offsets()[:, 1]
+    assert depths.min() == pytest.approx(0.25) and depths.max() < 30.0 + 1e-9
+    assert not any("body" in t for f in figures.values() for t in all_texts(f))
+
+
+@pytest.mark.parametrize("centre, planes", [(0.0, (0, 1)), (-1.5e-3, (1,))])
+def test_blocker_section_in_3d(centre, planes):
+    # a 3D plate (quarter model for a normal impact, half model with the opening off the axis for an
+    # oblique one) and a blocker in front of it: both sides of the opening are drawn, at x = c +- s,
+    # every vertex on the blocker's surface at (x, 0, z)
+    blocker = RigidBlocker(z1=-6 * DX, z2=-4 * DX, r_hole=2 * DX, r_out=4.5 * DX, dx=DX, geometry="3d",
+                           centre=centre)
+    p = fill_body(Plate(thickness=3 * DX, half_width=5 * DX), "3d", DX, rho=2700.0, h_factor=1.3,
+                  half_x=0 in planes, half_y=True, body=2).particles
+    ax = plots.debris_cloud_figure(p.arrays(), "3d", body_labels={2: "rear wall"}, blockers=(blocker,)).axes[0]
+    assert legend_texts(ax) == ["rear wall", "blocker"]
+    drawn = [poly.get_xy() * 1e-3 for poly in blockers_of(ax)]
+    assert len(drawn) == 2
+    for xy, side in zip(drawn, (1.0, -1.0)):
+        assert np.all(side * (xy[:, 1] - centre) >= blocker.r_hole - 1e-12)
+        x = np.column_stack([xy[:, 1], np.zeros(len(xy)), xy[:, 0]])
+        np.testing.assert_allclose(blocker.signed_distance(x), 0.0, atol=1e-12)
+
+
+def test_blocker_section_is_the_rounded_rectangle():
+    sharp = RigidBlocker(z1=1e-3, z2=3e-3, r_hole=2e-3, r_out=5e-3, dx=1e-3, corner_radius=0.0)
+    np.testing.assert_allclose(plots.blocker_section(sharp), [[1e-3, 2e-3], [3e-3, 2e-3], [3e-3, 5e-3], [1e-3, 5e-3]])
+    round_ = RigidBlocker(z1=1e-3, z2=3e-3, r_hole=2e-3, r_out=5e-3, dx=1e-3)     # corner radius dx = 1 mm
+    outline = plots.blocker_section(round_, n_arc=8)
+    assert outline.shape == (4 * 9, 2)
+    np.testing.assert_allclose(round_.signed_distance(outline), 0.0, atol=1e-12)
+    # counter-clockwise: positive signed area, the rectangle's less the four corners' (4 - pi) rc^2
+    a, s = outline.T
+    area = 0.5 * np.sum(a * np.roll(s, -1) - np.roll(a, -1) * s)
+    # each corner's rc x rc square holds 8 triangles of the arc's polygon, each rc^2 sin(pi/16) / 2
+    rc2 = 1e-6
+    assert area > 0
+    assert area == pytest.approx(2e-3 * 3e-3 - 4 * rc2 + 4 * 8 * 0.5 * rc2 * math.sin(math.pi / 16), rel=1e-12)
 
 
 # ---------------------------------------------------------------------------------------------- studies

@@ -1,6 +1,7 @@
 """``hvisph ble`` commands and the ballistic-limit curve.
 
-The CLI is checked on the same worked numbers as the library (shared/reference/shielding-equations.md),
+The CLI is checked on the same worked numbers as the library (tests/test_shielding_design.py,
+test_shielding_limit.py and test_shielding_crater.py, which give their equations' sources),
 to half a unit of the quoted last digit.
 """
 

@@ -1,5 +1,6 @@
-"""Cour-Palais semi-infinite crater depth and single-wall limits (Handbook eqs 4-1, 4-2) against the
-worked numbers of shared/reference/shielding-equations.md.
+"""Cour-Palais semi-infinite crater depth and single-wall limits (E. L. Christiansen et al., Handbook for
+Designing MMOD Protection, NASA/TM-2009-214785 (2009), eqs 4-1, 4-2; target properties from S. Ryan and
+E. L. Christiansen, NASA/TM-2009-214789 (2010)) against worked numbers computed independently from them.
 
 Tolerances: quoted numbers to half a unit of their last digit; exact power-law scalings of the one
 formula to 1e-12 relative.

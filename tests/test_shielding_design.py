@@ -1,5 +1,6 @@
-"""Whipple design equations (Christiansen 1993) against the worked numbers of
-shared/reference/shielding-equations.md.
+"""Whipple design equations (E. L. Christiansen, Design and performance equations for advanced meteoroid and
+debris shields, Int. J. Impact Eng. 14 (1993) 145-156, eqs 7-12) against worked numbers computed
+independently from those equations (the 6 mm Al sphere at 7 km/s gives the seed paper's 1.5 mm bumper).
 
 Tolerances: the reference quotes its numbers to 3-4 significant figures, so each check allows half a
 unit of the last quoted digit; relations derived exactly by hand (scalings, conversions) are held

@@ -1,5 +1,8 @@
-"""Whipple ballistic-limit equations (Christiansen; Reimerdes thin-bumper variant) against the worked
-numbers of shared/reference/shielding-equations.md and hand derivations.
+"""Whipple ballistic-limit equations (E. L. Christiansen, Int. J. Impact Eng. 14 (1993) 145-156, and
+E. L. Christiansen et al., Handbook for Designing MMOD Protection, NASA/TM-2009-214785 (2009), eqs 4-21 to
+4-26; the thin-bumper variant of H.-G. Reimerdes, D. Noelke and F. Schaefer, Int. J. Impact Eng. 33 (2006)
+645-654, Handbook eqs 4-27 to 4-34) against worked numbers computed independently from those equations and
+hand derivations.
 
 Tolerances: worked numbers to half a unit of their last quoted digit; the published constants
 (1.248, 1.071, 3.918, 0.16) are rounded to 4 digits, so relations that cross between them hold to

@@ -21,6 +21,21 @@ of diameter ``dx`` in data units (it scales with the axes), where ``dx`` is the 
 median over the particles of ``V^(1/dim)`` with the particle volume ``V = m / rho`` (planar area per unit
 depth, 3D volume) or ``V = m / (2 pi r rho)`` in r-z (the ring mass ``m = 2 pi r rho dx^2`` of
 :mod:`hvisph.geometry.fill`). Only active particles are drawn.
+
+Bodies and their roles
+----------------------
+A snapshot stores each particle's body id (``body``), not what the body is: the scenario builders assign
+the ids (:mod:`hvisph.scenarios.direct`: 0 projectile, 1 target; :mod:`hvisph.scenarios.parts`, for the SPC
+and Whipple runs: 0 projectile, 1 bumper, 2 rear wall, whose finite-element far field carries the same id
+and is not in the snapshots). The rigid blocker is no body of particles at all: it is a boundary of the
+solver (:mod:`hvisph.rigid`). :func:`run_bodies` reads both from what the run folder records, its
+``config.toml``: the kind of run follows from the config's tables (no ``bumper``: direct; a rear wall with
+a ``thickness_mm``: Whipple; otherwise SPC), the roles from :data:`BODY_ROLES`, and the blocker is rebuilt
+by the same :meth:`~hvisph.scenarios.parts.ShieldLayout.blockers` the run was built with. The section views
+name the bodies by these roles in their legends (``body_labels``; an id with no known role reads
+``body <id>``) and draw the blocker's meridian section (``blockers``): its rounded rectangle
+``z1 <= a <= z2``, ``r_hole <= s <= r_out`` (corner radius ``corner_radius``) at transverse ``c + s``, and
+at ``c - s`` where the drawn section has a negative side (``c`` the opening's axis, 0 but in oblique 3D).
 """
 
 from __future__ import annotations
@@ -30,6 +45,7 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
@@ -39,11 +55,15 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Polygon
 
+from hvisph.config import DirectConfig, SPCConfig, WhippleConfig
 from hvisph.io.history import read_history
 from hvisph.io.runfolder import CONFIG_TOML, FIGURES_DIR, HISTORY_CSV, SNAPSHOTS_H5, SUMMARY_JSON
 from hvisph.io.snapshots import list_snapshots, read_snapshot
+from hvisph.rigid import RigidBlocker
+from hvisph.scenarios.direct import PROJECTILE_BODY, TARGET_BODY
+from hvisph.scenarios.parts import BUMPER_BODY, WALL_BODY, ShieldLayout
 from hvisph.sph.state import spatial_dim
 
 DPI = 150
@@ -62,6 +82,16 @@ COLOR_BY = ("body",) + tuple(COLOR_SCALES)
 #: names of the (axial, transverse) coordinates of the meridian section per geometry
 _SECTION_AXES = {"rz": ("z", "r"), "planar": ("x", "y"), "3d": ("z", "x")}
 _OTHER_BODIES = "0.75"   # grey of the particles that are not the crater's target
+#: how the rigid blocker's section is drawn (hatched dark grey, black outline)
+_BLOCKER_STYLE = dict(facecolor="0.55", edgecolor="black", hatch="///", linewidth=0.8)
+BLOCKER_LABEL = "blocker"
+
+#: role of each body id, per kind of run (the ids the scenario builders assign, module docstring)
+BODY_ROLES = {
+    "direct": {PROJECTILE_BODY: "projectile", TARGET_BODY: "target"},
+    "spc": {PROJECTILE_BODY: "projectile", BUMPER_BODY: "bumper", WALL_BODY: "rear wall"},
+    "whipple": {PROJECTILE_BODY: "projectile", BUMPER_BODY: "bumper", WALL_BODY: "rear wall"},
+}
 
 
 # ---------------------------------------------------------------------------------------------- basics
@@ -187,11 +217,44 @@ def _body_colours(body: np.ndarray) -> np.ndarray:
     return np.array([palette(int(b) % 10) for b in body]).reshape(-1, 4)
 
 
-def _body_legend(ax, bodies: np.ndarray, labels: Mapping[int, str] | None) -> None:
-    labels = labels or {}
-    handles = [Patch(color=_body_colours(np.array([b]))[0], label=labels.get(int(b), f"body {int(b)}"))
-               for b in np.unique(bodies)]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
+def body_name(body: int, labels: Mapping[int, str] | None) -> str:
+    """The role of ``body`` in ``labels`` (e.g. :data:`BODY_ROLES`), ``body <id>`` if it has none."""
+    return (labels or {}).get(int(body), f"body {int(body)}")
+
+
+def _body_legend(ax, bodies: np.ndarray, labels: Mapping[int, str] | None, extra: Sequence = ()) -> None:
+    handles = [Patch(color=_body_colours(np.array([b]))[0], label=body_name(b, labels)) for b in np.unique(bodies)]
+    ax.legend(handles=handles + list(extra), loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
+
+
+def blocker_section(blocker: RigidBlocker, n_arc: int = 8) -> np.ndarray:
+    """Outline of the blocker in its meridional half-plane: the vertices ``(a, s)`` (m, counter-clockwise,
+    not closed) of the rounded rectangle ``z1 <= a <= z2``, ``r_hole <= s <= r_out`` with corner radius
+    ``corner_radius``, the surface ``phi = 0`` of :func:`hvisph.rigid.blocker_distance` (``n_arc`` + 1
+    points per rounded corner, the straight sides between them exact)."""
+    rc = float(blocker.corner_radius)
+    z1, z2, s1, s2 = float(blocker.z1), float(blocker.z2), float(blocker.r_hole), float(blocker.r_out)
+    corners = ((z1 + rc, s1 + rc, math.pi), (z2 - rc, s1 + rc, 1.5 * math.pi),
+               (z2 - rc, s2 - rc, 0.0), (z1 + rc, s2 - rc, 0.5 * math.pi))
+    if rc == 0.0:
+        return np.array([(a, s) for a, s, _ in corners])
+    turn = np.linspace(0.0, 0.5 * math.pi, n_arc + 1)
+    return np.concatenate([np.column_stack([a + rc * np.cos(start + turn), s + rc * np.sin(start + turn)])
+                           for a, s, start in corners])
+
+
+def _draw_blockers(ax, blockers: Sequence[RigidBlocker], both_sides: bool) -> list[tuple[float, float, float, float]]:
+    """Draw each blocker's section (:func:`blocker_section`) at transverse ``centre + s`` and, if
+    ``both_sides``, at ``centre - s``; returns the (axial, transverse) boxes drawn, in mm."""
+    boxes = []
+    for blocker in blockers:
+        a, s = blocker_section(blocker).T
+        c = float(blocker.centre)
+        for side in ((1.0, -1.0) if both_sides else (1.0,)):
+            xy = np.column_stack([a, c + side * s]) * 1e3
+            ax.add_patch(Polygon(xy, closed=True, label=BLOCKER_LABEL, **_BLOCKER_STYLE))
+            boxes.append((xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max()))
+    return boxes
 
 
 def _colour_scale(arrays, color_by: str, index: np.ndarray, what: str):
@@ -215,13 +278,16 @@ def _check_color_by(color_by: str) -> None:
 
 def debris_cloud_figure(snapshot_arrays: Mapping[str, np.ndarray], geometry: str, *, color_by: str = "body",
                         title: str | None = None, ax=None, body_labels: Mapping[int, str] | None = None,
-                        mirror: bool | None = None, spacing_m: float | None = None) -> Figure:
+                        blockers: Sequence[RigidBlocker] = (), mirror: bool | None = None,
+                        spacing_m: float | None = None) -> Figure:
     """Meridian cross-section of every body of a snapshot (the debris cloud after the bumper, seed paper
     Figs 4, 6, 7): axial coordinate across, transverse up, equal aspect, mm.
 
-    ``color_by``: ``"body"`` (one colour per body, legend; ``body_labels`` names them), ``"damage"``,
-    ``"speed"`` or ``"T"`` (colorbar). ``ax``: draw into these axes instead of a new figure. ``mirror`` and
-    ``spacing_m`` override the automatic choices of :func:`meridian_section` and :func:`particle_spacing`.
+    ``color_by``: ``"body"`` (one colour per body, legend naming each by its role in ``body_labels``, see
+    :func:`run_bodies`), ``"damage"``, ``"speed"`` or ``"T"`` (colorbar). ``blockers``: the run's rigid
+    blockers, drawn as their section (module docstring) and named in the legend. ``ax``: draw into these
+    axes instead of a new figure. ``mirror`` and ``spacing_m`` override the automatic choices of
+    :func:`meridian_section` and :func:`particle_spacing`.
     """
     _check_color_by(color_by)
     dx = particle_spacing(snapshot_arrays, geometry) if spacing_m is None else float(spacing_m)
@@ -230,16 +296,25 @@ def debris_cloud_figure(snapshot_arrays: Mapping[str, np.ndarray], geometry: str
         raise ValueError(f"debris_cloud_figure: no active particle lies in the {geometry!r} section")
     fig, ax = _target_axes(ax, SECTION_SIZE_IN)
     a_mm, t_mm, d_mm = a * 1e3, t * 1e3, dx * 1e3
+    boxes = _draw_blockers(ax, blockers, both_sides=bool(t.min() < 0.0))
+    blocker_handles = [Patch(label=BLOCKER_LABEL, **_BLOCKER_STYLE)] if boxes else []
     if color_by == "body":
         _require(snapshot_arrays, ("body",), "debris_cloud_figure")
         body = snapshot_arrays["body"][index]
         _draw_particles(ax, a_mm, t_mm, d_mm, facecolors=_body_colours(body), label="particles")
-        _body_legend(ax, body, body_labels)
+        _body_legend(ax, body, body_labels, blocker_handles)
     else:
         values, label, cmap, norm = _colour_scale(snapshot_arrays, color_by, index, "debris_cloud_figure")
         col = _draw_particles(ax, a_mm, t_mm, d_mm, values=values, cmap=cmap, norm=norm, label="particles")
         fig.colorbar(col, ax=ax, label=label, shrink=0.8)
-    _frame(ax, (a_mm.min() - d_mm, a_mm.max() + d_mm), (t_mm.min() - d_mm, t_mm.max() + d_mm))
+        if blocker_handles:
+            ax.legend(handles=blocker_handles, loc="upper left", fontsize="small")
+    x_range = [a_mm.min() - d_mm, a_mm.max() + d_mm]
+    y_range = [t_mm.min() - d_mm, t_mm.max() + d_mm]
+    for a0, a1, t0, t1 in boxes:
+        x_range = [min(x_range[0], a0), max(x_range[1], a1)]
+        y_range = [min(y_range[0], t0), max(y_range[1], t1)]
+    _frame(ax, tuple(x_range), tuple(y_range))
     axial_name, transverse_name = _SECTION_AXES[geometry]
     ax.set_xlabel(f"{axial_name} (mm)")
     ax.set_ylabel(f"{transverse_name} (mm)")
@@ -268,16 +343,19 @@ def _crater_window(depth: np.ndarray, t: np.ndarray, depth_m: float | None, dx: 
 def crater_section_figure(snapshot_arrays: Mapping[str, np.ndarray], geometry: str, target_body: int,
                           surface: float, into: int, *, depth_m: float | None = None, color_by: str = "damage",
                           half_width_m: float | None = None, spacing_m: float | None = None,
-                          title: str | None = None, ax=None) -> Figure:
+                          title: str | None = None, ax=None, body_labels: Mapping[int, str] | None = None
+                          ) -> Figure:
     """Cross-section of the target around the crater (seed paper Fig 8), in the meridian section.
 
     Across: the transverse coordinate (mm); up: the depth below the original surface,
     ``d = into (s - surface)`` (``s`` the axial coordinate), drawn increasing downward, so the target lies
     below its original surface line ``d = 0`` whichever way the impact goes. Target particles are coloured
-    by ``color_by`` (default damage), other bodies in the window are grey. ``depth_m``: the measured crater
-    depth (m), marked by an arrow from the original surface down to the floor on the axis; ``inf`` marks a
-    perforation, ``None`` leaves the depth unmarked. ``half_width_m`` sets the view's half width (the
-    default is in :func:`_crater_window`). ``spacing_m`` overrides :func:`particle_spacing`.
+    by ``color_by`` (default damage), other bodies are grey, those in the window named in the legend by
+    their roles in ``body_labels`` (see :func:`run_bodies`), as is the target in the default title.
+    ``depth_m``: the measured crater depth (m), marked by an arrow from the original surface down to the
+    floor on the axis; ``inf`` marks a perforation, ``None`` leaves the depth unmarked. ``half_width_m`` sets
+    the view's half width (the default is in :func:`_crater_window`). ``spacing_m`` overrides
+    :func:`particle_spacing`.
     """
     _check_color_by(color_by)
     if into not in (1, -1):
@@ -314,8 +392,12 @@ def crater_section_figure(snapshot_arrays: Mapping[str, np.ndarray], geometry: s
     _frame(ax, (-half * 1e3, half * 1e3), (top * 1e3, bottom * 1e3), invert_y=True)  # depth grows downward
     ax.set_xlabel(f"{_SECTION_AXES[geometry][1]} from the axis (mm)")
     ax.set_ylabel("depth below original surface (mm)")
-    ax.set_title(title if title is not None else "crater cross-section")
-    handles = [surface_line] + ([Patch(color=_OTHER_BODIES, label="other bodies")] if other.any() else [])
+    ax.set_title(title if title is not None else f"crater in the {body_name(target_body, body_labels)}")
+    handles = [surface_line]
+    in_view = other & (np.abs(t) <= half) & (depth >= top) & (depth <= bottom)   # named: those in the window
+    if in_view.any():
+        names = ", ".join(body_name(b, body_labels) for b in np.unique(snapshot_arrays["body"][index[in_view]]))
+        handles.append(Patch(color=_OTHER_BODIES, label=names))
     ax.legend(handles=handles, loc="lower right", fontsize="small")
     return fig
 
@@ -390,12 +472,14 @@ def _snapshot_choice(times_s: np.ndarray, times: Sequence[float] | None, n_defau
     return sorted(set(int(i) for i in picks))
 
 
-def _energy_error_limit(run_dir: Path) -> float | None:
+def _run_config(run_dir: Path) -> dict | None:
+    """The run's ``config.toml`` as read (None when the folder has none)."""
     cfg = run_dir / CONFIG_TOML
-    if not cfg.is_file():
-        return None
-    numerics = tomllib.loads(cfg.read_text(encoding="utf-8")).get("numerics", {})
-    limit = numerics.get("max_energy_error")
+    return tomllib.loads(cfg.read_text(encoding="utf-8")) if cfg.is_file() else None
+
+
+def _energy_error_limit(config: Mapping | None) -> float | None:
+    limit = (config or {}).get("numerics", {}).get("max_energy_error")
     return float(limit) if limit is not None else None
 
 
@@ -407,20 +491,66 @@ def _summary_depth(run_dir: Path) -> float | None:
     return None if depth_mm is None else float(depth_mm) * 1e-3
 
 
-def write_run_figures(run_dir: str | os.PathLike, *, target_body: int = 1, surface: float = 0.0, into: int = 1,
-                      times: Sequence[float] | None = None, fmt: str = "png") -> list[Path]:
+@dataclass(frozen=True)
+class RunBodies:
+    """What the figures of a run show of its bodies (:func:`run_bodies`): the kind of run (``"direct"``,
+    ``"spc"``, ``"whipple"``; ``""`` when the folder records none), the role of each body id, the rigid
+    blockers as the run built them, and the crater's target: its body id, original surface (m, axial) and
+    the axial direction into it."""
+
+    kind: str = ""
+    roles: Mapping[int, str] = field(default_factory=dict)
+    blockers: tuple[RigidBlocker, ...] = ()
+    target_body: int = TARGET_BODY
+    surface: float = 0.0
+    into: int = 1
+
+
+def run_kind(config: Mapping) -> str:
+    """The kind of run a ``config.toml`` (as read) describes, from the tables only its model has: no
+    ``bumper``: ``"direct"``; a ``rear_wall`` with ``thickness_mm`` (a finite wall): ``"whipple"``; else
+    ``"spc"``."""
+    if "bumper" not in config:
+        return "direct"
+    return "whipple" if "thickness_mm" in config.get("rear_wall", {}) else "spc"
+
+
+def run_bodies(run_dir: str | os.PathLike) -> RunBodies:
+    """Roles, blockers and crater target of the run in ``run_dir``, from its ``config.toml`` (module
+    docstring); a folder without one gives ``RunBodies()`` (no roles: the bodies read ``body <id>``).
+    A config that no longer validates raises its :class:`~hvisph.config.ConfigError`."""
+    config = _run_config(Path(run_dir))
+    if config is None:
+        return RunBodies()
+    kind = run_kind(config)
+    model = {"direct": DirectConfig, "spc": SPCConfig, "whipple": WhippleConfig}[kind]
+    cfg = model.from_dict(config, source=str(Path(run_dir) / CONFIG_TOML))
+    if kind == "direct":      # target front face at a = 0, impact in +a (hvisph.scenarios.direct)
+        return RunBodies(kind=kind, roles=dict(BODY_ROLES[kind]), target_body=TARGET_BODY, surface=0.0, into=1)
+    layout = ShieldLayout.of(cfg)
+    frame = layout.frame(spatial_dim(cfg.geometry))
+    return RunBodies(kind=kind, roles=dict(BODY_ROLES[kind]), blockers=layout.blockers(), target_body=WALL_BODY,
+                     surface=frame.surface, into=frame.into)
+
+
+def write_run_figures(run_dir: str | os.PathLike, *, target_body: int | None = None, surface: float | None = None,
+                      into: int | None = None, times: Sequence[float] | None = None, fmt: str = "png"
+                      ) -> list[Path]:
     """Write the figures of a run folder into its ``figures/`` and return their paths:
 
     * ``debris_t<time in us>us.<fmt>``: debris cloud by body at 4 snapshots evenly spaced over those stored,
-      or at the snapshots nearest to ``times`` (s);
+      or at the snapshots nearest to ``times`` (s), with the rigid blocker of a shield run drawn;
     * ``crater_section.<fmt>``: the target around the crater at the last snapshot, with the crater depth of
       ``summary.json`` (the run's measurement on its final state) marked;
     * ``history.<fmt>``: :func:`history_figure` of ``history.csv``, with the energy-error limit of
       ``config.toml``.
 
-    ``target_body``, ``surface`` (m) and ``into`` locate the crater's target (defaults: the direct scenario,
-    target body 1 with its face at 0 and the impact in +axial). Every section is drawn with circles of the
-    spacing of the first snapshot (the initial lattice ``dx``), so the frames of a run compare directly.
+    The bodies are named by their roles and the blocker is rebuilt from ``config.toml`` (:func:`run_bodies`).
+    ``target_body``, ``surface`` (m) and ``into`` locate the crater's target; left out, they are those of
+    the run's kind (:class:`RunBodies`: the direct target, body 1 with its face at 0, or the shield's rear
+    wall, body 2 with its face at the bumper's rear face + standoff; impact in +axial). Every section is
+    drawn with circles of the spacing of the first snapshot (the initial lattice ``dx``), so the frames of
+    a run compare directly.
     """
     run_dir = Path(run_dir)
     snapshots = run_dir / SNAPSHOTS_H5
@@ -430,22 +560,27 @@ def write_run_figures(run_dir: str | os.PathLike, *, target_body: int = 1, surfa
     if not infos:
         raise ValueError(f"write_run_figures: {str(snapshots)!r} holds no complete snapshot")
     geometry = infos[0].geometry
+    bodies = run_bodies(run_dir)
+    target_body = bodies.target_body if target_body is None else int(target_body)
+    surface = bodies.surface if surface is None else float(surface)
+    into = bodies.into if into is None else int(into)
+    labels = dict(bodies.roles)
     out = run_dir / FIGURES_DIR
-    labels = {int(target_body): "target"}
     dx = particle_spacing(read_snapshot(snapshots, 0)[1], geometry)
     written = []
     for i in _snapshot_choice(np.array([s.time_s for s in infos]), times):
         time_s, arrays = read_snapshot(snapshots, i)
         fig = debris_cloud_figure(arrays, geometry, title=f"t = {time_s * 1e6:.3f} µs", body_labels=labels,
-                                  spacing_m=dx)
+                                  blockers=bodies.blockers, spacing_m=dx)
         written.append(save_figure(fig, out / f"debris_t{time_s * 1e6:09.3f}us.{fmt}"))
     time_s, arrays = read_snapshot(snapshots, -1)
     fig = crater_section_figure(arrays, geometry, target_body, surface, into, depth_m=_summary_depth(run_dir),
-                                spacing_m=dx, title=f"crater cross-section, t = {time_s * 1e6:.3f} µs")
+                                spacing_m=dx, body_labels=labels,
+                                title=f"crater in the {body_name(target_body, labels)}, t = {time_s * 1e6:.3f} µs")
     written.append(save_figure(fig, out / f"crater_section.{fmt}"))
     history = run_dir / HISTORY_CSV
     if history.is_file():
-        fig = history_figure(read_history(history), energy_error_limit=_energy_error_limit(run_dir))
+        fig = history_figure(read_history(history), energy_error_limit=_energy_error_limit(_run_config(run_dir)))
         written.append(save_figure(fig, out / f"history.{fmt}"))
     return written
 

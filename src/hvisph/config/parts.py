@@ -2,7 +2,8 @@
 
 Every size is in mm, time in microseconds, speed in km/s, angle in degrees (the key says which); the SI value
 is the property with the SI suffix (see :mod:`hvisph.config.base`). Defaults are the paper's SPC model
-(shared/reference/seed-paper.md): a 6 mm equal-mass Al 6061-T6 cylinder, L/D = 1, at 7 km/s, normal impact.
+(seed paper section 3.2; docs/physics.md, Sources): a 6 mm equal-mass Al 6061-T6 cylinder, L/D = 1, at 7 km/s,
+normal impact.
 """
 
 from __future__ import annotations
@@ -45,10 +46,10 @@ class NumericsConfig(ConfigModel):
         1.0e-4, gt=0.0, lt=1.0, description="stop when the time step falls below this ratio times the initial step"
     )
     checkpoint_every_steps: int = Field(500, ge=1)
-    threads: int = Field(0, ge=0, description="Numba threads; 0 uses every core")
     max_particles: int | None = Field(
         None, ge=1, description="refuse a run estimated above this many SPH particles; left out: what half of this "
                                 "machine's memory holds (hvisph.config.budget)")
+    threads: int = Field(0, ge=0, description="Numba threads; 0 uses every core")
 
 
 class OutputConfig(ConfigModel):
@@ -207,7 +208,9 @@ class FiniteRearWallConfig(_RearWallBase):
     """Finite rear wall of a Whipple shield: a plate whose whole thickness is SPH in the core.
 
     Default thickness 8.79 mm: the NASA design equation for a 6 mm Al sphere at 7 km/s and S = 15 mm
-    (shared/reference/shielding-equations.md, worked numbers), i.e. a shield at the ballistic limit of the
+    (E. L. Christiansen, Design and performance equations for advanced meteoroid and debris shields, Int. J.
+    Impact Eng. 14 (1993) 145-156, eqs 7-12; :mod:`hvisph.shielding.design`; docs/validation.md, "Whipple
+    shield and numerical ballistic limit"), i.e. a shield at the ballistic limit of the
     paper's 6 mm sphere.
     """
 

@@ -1,7 +1,8 @@
 """Engineering properties of aluminium target / rear-wall alloys used by the shielding equations.
 
 Values (density g/cm^3, Brinell hardness, target sound speed Ct km/s, yield stress ksi) from
-Ryan & Christiansen, NASA/TM-2009-214789, as listed in shared/reference/shielding-equations.md.
+S. Ryan and E. L. Christiansen, Micrometeoroid and Orbital Debris (MMOD) Shield Ballistic Limit Analysis
+Program, NASA/TM-2009-214789, NASA Johnson Space Center (2010), its table of target materials.
 These are the inputs of empirical equations, not hydrocode material models (see
 :mod:`hvisph.materials` for those).
 """
