@@ -1,9 +1,11 @@
-"""Direct impact against the Cour-Palais semi-infinite crater (issue 3; slow: 2-6 min per run on 2 cores).
+"""Direct impact against the Cour-Palais semi-infinite crater (issue 3): one coarse run in the default suite
+(d/dx = 10, about 15 s), the series at d/dx = 20 slow (2-6 min per run on 2 cores).
 
-Run with ``python3 -m pytest -m slow tests/test_direct_cour_palais.py``. Reference depths are the
-Cour-Palais / Christiansen equation (NASA Handbook eq. 4-1, shielding-equations.md): a 6 mm Al sphere
-into 6061-T6 at 7 km/s, P_inf = 12.17 mm (the reference document's number); at 5 and 3 km/s the equation
-scaled by (V/7)^(2/3), 9.72 and 6.92 mm.
+Run the slow ones with ``python3 -m pytest -m slow tests/test_direct_cour_palais.py``. Reference depths are the
+Cour-Palais / Christiansen equation (E. L. Christiansen et al., Handbook for Designing MMOD Protection,
+NASA/TM-2009-214785 (2009), eq. 4-1): a 6 mm Al sphere into 6061-T6 at 7 km/s, P_inf = 12.17 mm
+(tests/test_shielding_crater.py; docs/validation.md, "Direct impact vs Cour-Palais"); at 5 and 3 km/s the
+equation scaled by (V/7)^(2/3), 9.72 and 6.92 mm.
 
 What is compared: the depth of the void when the crater has stopped growing (``cavity_final_depth_mm``),
 with the projectile's material that lines the floor counted as wall -- the crater of a recovered target,
@@ -30,16 +32,28 @@ from hvisph.simulation import run_direct
 D_OVER_DX = 20
 
 
-def _direct(tmp_path, d_mm: float, v_km_s: float) -> dict:
+#: the default suite's coarse run: 10 particles across the sphere (0.6 mm), about 15 s on 2 cores
+COARSE_D_OVER_DX = 10
+
+
+def _direct(tmp_path, d_mm: float, v_km_s: float, d_over_dx: float = D_OVER_DX) -> dict:
     cfg = DirectConfig().with_overrides(**{
         "projectile.shape": "sphere", "projectile.d_mm": d_mm, "projectile.velocity_km_s": v_km_s,
-        "resolution_mm": d_mm / D_OVER_DX, "t_end_us": 40.0, "output.figures": False,
+        "resolution_mm": d_mm / d_over_dx, "t_end_us": 40.0, "output.figures": False,
         "output.out_dir": str(tmp_path / f"d{d_mm}v{v_km_s}"),
     })
     summary = run_direct(cfg)
     assert summary["status"] == "finished" and summary["stop_reason"] == "crater stopped growing"
     assert summary["energy_error"] < 1e-3
     return summary
+
+
+def test_coarse_6mm_sphere_at_7_km_s_within_15_percent_of_cour_palais(tmp_path):
+    """The default suite's full impact against an independent reference. At d/dx = 10 the slow series'
+    void moves by +-2.5% from its d/dx = 20 value (module docstring), well inside the 15% tolerance, which is
+    the slow tests' own; measured 1.10 x Cour-Palais (docs/validation.md)."""
+    depth = _direct(tmp_path, 6.0, 7.0, COARSE_D_OVER_DX)["cavity_final_depth_mm"]
+    assert depth == pytest.approx(12.17, rel=0.15)
 
 
 @pytest.mark.slow

@@ -183,18 +183,27 @@ def _expected_rates(a, b, r_i, normalised):
     return np.array([k_zz * b, k_rr * a + (g_r - 1.0) * a, a])
 
 
+#: rings (in dx) that the axis images reach: r < 2h = 2.6 dx
+AXIS_REACH_DX = 2.0 * 1.3
+
+
+def _deviator(eps: np.ndarray) -> np.ndarray:
+    return 2.0 * G * (eps - eps.sum() / 3.0)
+
+
 @pytest.mark.parametrize("normalised", [True, False])
 def test_linear_velocity_field_strain_rates(linear_field, normalised):
-    """Deviatoric rates 2G(eps - tr/3), ring by ring, with eps from :func:`_expected_rates`.
+    """Deviatoric rates 2G(eps - tr/3), ring by ring.
 
     The hoop rate eps_tt = v_r/r is exact on every ring. With the normalised gradient the whole rate is
-    the continuum one, b, a, a, on every ring, the axis included. Un-normalised, the in-plane gradient
-    carries the weights of the energy equation (hvisph.sph.pairs: consistency of density, deviator and
-    stress power); beyond two spacings from the axis they give the lattice moment M = 1.0105, on the
-    first ring the axis images make L_zz, L_rr 1.06 and 1.71 times the exact value (1.01 and 1.08 on
-    the second; with the plain circumference 2 pi r the first ring's were 1.53 and 2.46). Checked
-    against the independent sums to 1e-6 of 2G|b|: the code interpolates the kernel mean radius from a
-    table good to ~1e-7 of h, which moves a first-ring weight by ~1e-7 relative.
+    the continuum one, b, a, a, on every ring, the axis included: checked to 1e-6 of 2G|b| (the code
+    interpolates the kernel mean radius from a table good to ~1e-7 of h). Un-normalised, the in-plane
+    gradient carries the weights of the energy equation (hvisph.sph.pairs: consistency of density, deviator
+    and stress power): off the axis they give the lattice moment M = 1.0105, checked against the independent
+    sums of :func:`_expected_rates` to 1e-6. On the rings the axis images reach they carry a known error
+    (L_zz, L_rr 1.06 and 1.71 times the exact value on the first ring, 1.01 and 1.08 on the second; with the
+    plain circumference 2 pi r 1.53 and 2.46): there the test is a bound, the error against the continuum
+    rate no larger than the scheme's (independent sums), so that an axis treatment that reduces it passes.
     """
     a, b, particles, interior = linear_field
     solver = make_solver(particles.copy(), "rz", normalized_gradient=normalised)
@@ -203,17 +212,17 @@ def test_linear_velocity_field_strain_rates(linear_field, normalised):
     scale = 2.0 * G * abs(b)
     near_axis = interior & (ring < 2.0)
     assert near_axis.sum() > 10
-    worst = 0.0
+    exact = _deviator(np.array([b, a, a]))
     for r_i in np.unique(np.round(ring[interior], 6)):
         sel = interior & (np.abs(ring - r_i) < 1e-6)
-        eps = _expected_rates(a, b, r_i, normalised)
-        expected = 2.0 * G * (eps - eps.sum() / 3.0)
-        worst = max(worst, np.abs(solver.dS[sel, :3] - expected).max() / scale)
+        scheme = _deviator(_expected_rates(a, b, r_i, normalised))
+        got = solver.dS[sel, :3]
         assert np.allclose(solver.dS[sel, 3:], 0.0, atol=1e-12 * scale)
-    print(f"normalised={normalised}: max |dS - 2G(eps - tr/3)| / (2G|b|) = {worst:.2e}")
-    assert worst < 1e-6
-    k_zz, k_rr, _ = _ring_moments(0.5)
-    assert k_zz == pytest.approx(1.06, abs=0.01) and k_rr == pytest.approx(1.71, abs=0.01)
+        if normalised or r_i > AXIS_REACH_DX:
+            assert np.abs(got - scheme).max() < 1e-6 * scale, r_i
+        else:
+            known = np.abs(scheme - exact).max()
+            assert np.abs(got - exact).max() <= known + 1e-6 * scale, (r_i, known / scale)
 
 
 def test_linear_velocity_field_continuity(linear_field):
@@ -221,15 +230,22 @@ def test_linear_velocity_field_continuity(linear_field):
 
     The continuity equation uses the un-normalised divergence in every mode (hvisph.sph.rates), so away
     from the axis it carries the lattice moment: -(M (a + b) + a + (M - 1) a) (the last term the hoop
-    correction's rate), 1032/s against the continuum 1000/s, a 3% lattice error; the first two rings
-    carry the axis factors of :func:`_ring_moments`. Checked to 1e-6 (the kernel mean radius table).
+    correction's rate), 1032/s against the continuum 1000/s, a 3% lattice error, checked against the
+    independent sums to 1e-6 (the kernel mean radius table). On the rings the axis images reach (the axis
+    factors of :func:`_ring_moments`) a bound: no further from the continuum than the scheme's sums.
     """
     a, b, particles, interior = linear_field
     ring = particles.x0[:, 1] / DX
+    exact = -(b + 2.0 * a)
     for normalised in (False, True):
         solver = make_solver(particles.copy(), "rz", normalized_gradient=normalised)
         solver.evaluate_rates()
         for r_i in np.unique(np.round(ring[interior], 6)):
             sel = interior & (np.abs(ring - r_i) < 1e-6)
-            expected = -_expected_rates(a, b, r_i, normalised=False).sum()
-            assert np.allclose(solver.dlnrho[sel], expected, rtol=1e-6), (normalised, r_i)
+            scheme = -_expected_rates(a, b, r_i, normalised=False).sum()
+            got = solver.dlnrho[sel]
+            if r_i > AXIS_REACH_DX:
+                assert np.allclose(got, scheme, rtol=1e-6), (normalised, r_i)
+            else:
+                known = abs(scheme - exact)
+                assert np.abs(got - exact).max() <= known + 1e-6 * abs(exact), (normalised, r_i)
