@@ -54,9 +54,11 @@ def test_spc_defaults_are_the_papers_model():
 
 
 def test_whipple_default_rear_wall_is_the_design_equation_for_a_6mm_sphere():
-    # NASA Whipple design equation (shielding-equations.md), cm-g-km/s-ksi units:
+    # NASA Whipple design equation (E. L. Christiansen, Int. J. Impact Eng. 14 (1993) 145-156, eqs 7-12),
+    # cm-g-km/s-ksi units:
     # tw = 0.16 d^0.5 (rho_p rho_b)^(1/6) M^(1/3) V / S^0.5 (70/sigma)^0.5, d = 0.6 cm Al (rho 2.70),
-    # M = rho pi d^3 / 6, V = 7, S = 1.5 cm, sigma = 40 ksi  ->  0.879 cm (the reference's worked number).
+    # M = rho pi d^3 / 6, V = 7, S = 1.5 cm, sigma = 40 ksi  ->  0.879 cm (the worked number of
+    # tests/test_shielding_design.py).
     d, rho, v, s, sigma = 0.6, 2.70, 7.0, 1.5, 40.0
     mass = rho * math.pi * d**3 / 6.0
     tw_cm = 0.16 * d**0.5 * (rho * rho) ** (1 / 6) * mass ** (1 / 3) * v / s**0.5 * (70.0 / sigma) ** 0.5

@@ -159,7 +159,7 @@ def test_unfragmented_core_flag(core_damage, expected):
 
 @pytest.mark.parametrize("core_temperature, expected", [(900.0, True), (950.0, False)])
 def test_molten_core_is_not_an_unfragmented_core(core_temperature, expected):
-    # an undamaged core with a melt temperature of 925 K (6061-T6, materials.md): solid at 900 K it is a
+    # an undamaged core with a melt temperature of 925 K (6061-T6, docs/materials.md): solid at 900 K it is a
     # core; molten at 950 K (damage still 0: melt has no strength, so it accrues no plastic strain) it is
     # not, however contiguous
     cloud = core_in_dust(core_temperature=core_temperature, melt_temperature=np.array([925.0]))

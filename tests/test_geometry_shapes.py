@@ -12,7 +12,7 @@ from hvisph.geometry.shapes import (
 )
 
 E_X, E_Y, E_Z = np.eye(3)
-RHO_AL6061 = 2703.0          # kg/m^3, Al 6061-T6 (reference physics.md, section 7)
+RHO_AL6061 = 2703.0          # kg/m^3, Al 6061-T6 (seed paper Table 1; docs/materials.md, "Constants")
 PAPER_ASPECTS = (1 / 3, 2 / 3, 1.0, 5 / 3, 3.0)   # L/D of the seed paper's cylinders
 
 

@@ -1,7 +1,7 @@
 """Equivalent sphere and mass ratio of a cylinder, the exclusion rules and the uncertainty sources.
 
-Anchor: the paper's L/D = 5/3 cylinder is "equivalent to a 72 % more massive sphere" (seed-paper.md
-section 4.2): for a 6 mm reference that is a sphere of 6 * 1.72^(1/3) = 7.189 mm.
+Anchor: the paper's L/D = 5/3 cylinder is "equivalent to a 72 % more massive sphere" (seed paper
+section 4.2; docs/physics.md, Sources): for a 6 mm reference that is a sphere of 6 * 1.72^(1/3) = 7.189 mm.
 """
 
 from __future__ import annotations

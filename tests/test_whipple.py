@@ -25,7 +25,8 @@ SMALL = {"projectile.shape": "sphere", "standoff_mm": 3.0, "resolution_mm": DX_M
 
 
 def test_layout_is_the_design_shield_of_a_6mm_sphere_at_15mm():
-    # shielding-equations.md, worked numbers: d = 6 mm Al sphere at 7 km/s, S = 15 mm -> tb = 1.50 mm,
+    # Whipple design equations (E. L. Christiansen, Int. J. Impact Eng. 14 (1993) 145-156, eqs 7-12; worked
+    # numbers as in tests/test_shielding_design.py): d = 6 mm Al sphere at 7 km/s, S = 15 mm -> tb = 1.50 mm,
     # tw = 8.79 mm. The config's standoff is the clear gap and goes into the equation unchanged. Densities
     # 2.703 (the library's 6061-T6) instead of 2.70 raise tw by (2.703/2.70)^(2/3) = 1.0007: 8.796 mm.
     design = design_whipple(6.0, 7.0, 15.0, rho_p_g_cm3=2.703, rho_b_g_cm3=2.703, standoff_measured="clear",
@@ -70,8 +71,9 @@ def test_no_blocker_means_no_rigid_body():
 def test_slow_sphere_leaves_the_wall_standing(tmp_path):
     """6 mm Al sphere at 1 km/s on the 1.5 mm / 9 mm shield at S = 3 mm: no failure.
 
-    By hand, the low-velocity ballistic-limit equation (Vn <= 3 km/s, shielding-equations.md; cm, g/cm^3,
-    km/s, sigma = 40 ksi): dc = [(tw + tb) / (0.6 rho_p^0.5 V^(2/3))]^(18/19)
+    By hand, the low-velocity ballistic-limit equation (Vn <= 3 km/s; E. L. Christiansen, Int. J. Impact
+    Eng. 14 (1993) 145-156, and NASA/TM-2009-214785 eqs 4-21 to 4-26; cm, g/cm^3, km/s, sigma = 40 ksi):
+    dc = [(tw + tb) / (0.6 rho_p^0.5 V^(2/3))]^(18/19)
     = [(0.90 + 0.15) / (0.6 * 1.643 * 1)]^(18/19) = 1.065^0.947 = 1.06 cm: the shield stops spheres up to
     10.6 mm at 1 km/s, so a 6 mm one (a factor 1.8 below) leaves the rear wall intact or bulged.
     """

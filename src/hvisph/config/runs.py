@@ -251,7 +251,8 @@ class _ShieldRunConfig(_RunConfig):
 
 
 class SPCConfig(_ShieldRunConfig, _CraterRunConfig):
-    """The paper's semi-infinite plate crater (SPC) model; every default is the paper's (seed-paper.md):
+    """The paper's semi-infinite plate crater (SPC) model; every default is the paper's (seed paper
+    sections 3.2-3.3; docs/physics.md, Sources):
     6 mm equal-mass Al 6061-T6 cylinder L/D = 1 at 7 km/s, normal; bumper 1.5 mm; standoff 15 mm; a rigid
     blocker; a semi-infinite Al 6061-T6 rear wall (SPH core in an FE block)."""
 

@@ -1,7 +1,7 @@
 """Crater in the target: depth on the axis, profile, opening diameter, deepest point, growth monitor.
 
-Method (physics.md section 6; seed-paper section 4.2: "the depth was measured from the original surface
-of the undeformed rear wall up to the deepest part of the crater"):
+Method (physics.md section 6; seed paper section 4.2, docs/physics.md, Sources: "the depth was measured
+from the original surface of the undeformed rear wall up to the deepest part of the crater"):
 
 1. Take the target particles, by default only its most massive friends-of-friends cluster (link
    ``1.5 dx``), so that ejecta and spall do not count as wall.

@@ -16,8 +16,9 @@ coordinate along the flight direction (``frame.into``), or the axial position ah
 fraction ``1 - q`` lies (mass quantile ``q``, e.g. 0.995, robust to stray particles). The tip velocity
 is the least-squares slope of tip positions over output frames.
 
-Unfragmented core (seed-paper section 4.1: past some L/D a rod keeps an unfragmented piece after the
-bumper, L/D = 3 in its Fig. 7): the largest fragment of projectile material carries more than
+Unfragmented core (seed paper section 4.1, docs/physics.md, Sources: past some L/D a rod keeps an
+unfragmented piece after the bumper, L/D = 3 in its Fig. 7): the largest fragment of projectile material
+carries more than
 ``core_fraction`` of the projectile mass and more than ``core_intact`` of its own mass is *intact*:
 solid (``T < T_melt`` of its material, when the melt temperatures are given) and undamaged (damage < 1).
 Melt counts as broken up: with zero Johnson-Cook strength it accrues no plastic strain, so its damage

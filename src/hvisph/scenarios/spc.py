@@ -1,4 +1,5 @@
-"""The semi-infinite plate crater (SPC) model of the paper (seed-paper.md sections 3.2-3.3).
+"""The semi-infinite plate crater (SPC) model of the paper (seed paper sections 3.2-3.3; docs/physics.md,
+Sources).
 
 Layout along the impact axis a (index 0 in r-z, 2 in 3D), projectile flying in +a:
 

@@ -1,4 +1,5 @@
-"""A Whipple shield with a finite rear wall, for numerical ballistic-limit tests (seed-paper.md 3.4, 4.3).
+"""A Whipple shield with a finite rear wall, for numerical ballistic-limit tests (seed paper sections 3.4,
+4.3; docs/physics.md, Sources).
 
 The paper's ballistic-limit model was "similar in design to the SPC model, containing a combination of
 SPH, FE and a rigid body blocker". Layout along the impact axis a (index 0 in r-z, 2 in 3D), projectile

@@ -1,7 +1,8 @@
 """Sphere calibration: crater depth against sphere diameter, a least-squares line, and its inversion.
 
-The paper (seed-paper.md section 4.2, Fig 10) finds the SPC crater depth of spheres linear in their diameter
-(R^2 = 0.99) and reads the equivalent sphere of a cylinder off that line. Here, for points (x_i, y_i),
+The paper (seed paper section 4.2, Fig 10; docs/physics.md, Sources) finds the SPC crater depth of spheres
+linear in their diameter (R^2 = 0.99) and reads the equivalent sphere of a cylinder off that line. Here, for
+points (x_i, y_i),
 i = 1..n (x the diameter, y the depth), ordinary least squares (e.g. Montgomery & Runger, "Applied Statistics
 and Probability for Engineers", ch. 11) gives
 

@@ -1,7 +1,8 @@
 """Convergence of the crater depth with particle spacing: the paper's criterion and Richardson extrapolation.
 
-Paper (seed-paper.md section 3.4, Fig 5): a resolution is converged when the crater depth changes by less
-than 5 % on refining. :func:`relative_change` and :func:`meets_criterion` apply that to the two finest runs.
+Paper (seed paper section 3.4, Fig 5; docs/physics.md, Sources): a resolution is converged when the crater
+depth changes by less than 5 % on refining. :func:`relative_change` and :func:`meets_criterion` apply that
+to the two finest runs.
 
 Richardson extrapolation with the grid convergence index (GCI) of Roache, in the three-grid form of Celik et
 al., "Procedure for estimation and reporting of uncertainty due to discretization in CFD applications",

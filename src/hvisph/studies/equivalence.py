@@ -1,7 +1,8 @@
 """Cylinder-sphere equivalence: the sphere that digs the SPC crater of a cylinder of given mass and L/D.
 
-Paper (seed-paper.md section 4.2, Figs 9-11): cylinders of the mass of a 6 mm sphere at L/D = 1/3 ... 5/3
-are run in the SPC model, each crater depth is put into the sphere calibration (depth linear in diameter,
+Paper (seed paper section 4.2, Figs 9-11; docs/physics.md, Sources): cylinders of the mass of a 6 mm sphere
+at L/D = 1/3 ... 5/3 are run in the SPC model, each crater depth is put into the sphere calibration
+(depth linear in diameter,
 :mod:`hvisph.studies.calibration`) and the cylinder is "equivalent" to the sphere of that diameter d_eq.
 Equal density, so the equivalent sphere's mass over the cylinder's is
 

@@ -23,7 +23,8 @@ from hvisph.config.base import LengthOverDiameter, PathString
 from hvisph.config.errors import Problem, rule_error
 from hvisph.geometry.fill import MAX_JITTER
 
-#: the paper's convergence criterion (seed-paper.md section 3.4): crater depth within 5 % between resolutions
+#: the paper's convergence criterion (seed paper section 3.4; docs/physics.md, Sources): crater depth within
+#: 5 % between resolutions
 PAPER_CONVERGENCE_TOLERANCE = 0.05
 #: the paper's sphere diameters are not listed; 4-9 mm brackets the equivalent spheres of its Fig 11
 DEFAULT_DIAMETERS_MM = (4.0, 5.0, 6.0, 7.0, 8.0, 9.0)
