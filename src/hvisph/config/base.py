@@ -4,7 +4,8 @@ Conventions shared by all models:
 
 * ``extra='forbid'``: an unknown key is refused (the error lists the allowed keys);
 * strict types: ``"6"`` is not a number and ``1`` is not a bool; an int is accepted where a float is expected
-  (TOML writes ``6`` for 6.0); NaN and infinities are refused;
+  (TOML writes ``6`` for 6.0); NaN and infinities are refused, and so are integers outside 64 bits (TOML's
+  range, which ``tomllib`` does not enforce, and the solver's);
 * models are frozen: a config is a value; change it with :meth:`ConfigModel.with_overrides`;
 * keys carry their unit (``d_mm``, ``velocity_km_s``, ``t_end_us``, ``obliquity_deg``); the SI value is the
   property with the SI suffix (``diameter_m``, ``velocity_m_s``, ``t_end_s``, ``obliquity_rad``), made by
@@ -26,11 +27,23 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Self, TypeVar
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, StringConstraints, ValidationError
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StringConstraints,
+    ValidationError,
+    field_validator,
+)
 from pydantic_core import PydanticCustomError
 
 from hvisph.config.errors import config_error_from
 from hvisph.config.toml_text import dumps, read_toml
+
+#: the integers a config holds: TOML's 64-bit signed range
+INT64_RANGE = (-(2**63), 2**63 - 1)
 
 #: unit suffix of a config key -> factor to SI (longest suffix first, so "_km_s" wins over any "_s")
 UNIT_TO_SI: tuple[tuple[str, float], ...] = (
@@ -83,9 +96,14 @@ def _ratio_text_to_float(value):
     if not isinstance(value, str):
         return value
     if match := _FRACTION.match(value):
-        if int(match.group(2)) == 0:
-            raise ValueError("a fraction p/q needs q > 0")
-        return float(Fraction(int(match.group(1)), int(match.group(2))))
+        try:
+            return float(Fraction(int(match.group(1)), int(match.group(2))))
+        except ZeroDivisionError:
+            raise ValueError("a fraction p/q needs q > 0") from None
+        except ValueError:  # int() reads at most sys.get_int_max_str_digits() digits
+            raise ValueError("p and q of a fraction p/q have too many digits") from None
+        except OverflowError:
+            raise ValueError("the fraction p/q is too large for a number") from None
     try:
         return float(value)
     except ValueError:
@@ -109,6 +127,14 @@ class ConfigModel(BaseModel):
     #: nested fields left out of :meth:`config_hash` because they do not change the results
     #: (a ``model_dump`` ``exclude`` specification)
     NOT_HASHED: ClassVar[Mapping[str, Any]] = {}
+
+    @field_validator("*")
+    @classmethod
+    def _int64(cls, value: Any) -> Any:
+        """Refuse an integer field's value outside :data:`INT64_RANGE` (floats are checked as finite instead)."""
+        if type(value) is int and not INT64_RANGE[0] <= value <= INT64_RANGE[1]:
+            raise ValueError("must be a 64-bit integer (TOML's range, -2**63 to 2**63 - 1)")
+        return value
 
     # --- loading ---------------------------------------------------------------------------------------
     @classmethod

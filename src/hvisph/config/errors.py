@@ -17,6 +17,9 @@ from pydantic_core import PydanticCustomError
 #: error type of the cross-field rules raised by :func:`rule_error`
 RULE_ERROR = "config_rule"
 
+#: the longest value a problem line shows whole
+MAX_SHOWN = 80
+
 Problem = tuple[str, object, str]
 """(dotted path relative to the model that raises, offending value, rule)"""
 
@@ -46,19 +49,34 @@ def config_error_from(exc: ValidationError, model: type[BaseModel], source: str 
         loc = tuple(str(part) for part in err["loc"])
         if err["type"] == RULE_ERROR:
             for path, value, rule in err["ctx"]["problems"]:
-                lines.append(f"{_dotted(loc + (path,))} = {value!r}: {rule}")
+                field = f"{_dotted(loc)}.{path}" if loc else path
+                lines.append(f"{field} = {_shown(value)}: {rule}")
         elif err["type"] == "missing":
             lines.append(f"{_dotted(loc)} = (missing): required key is missing")
         elif err["type"] == "extra_forbidden":
             allowed = ", ".join(_model_at(model, loc[:-1]).model_fields)
-            lines.append(f"{_dotted(loc)} = {err['input']!r}: unknown key; allowed keys: {allowed}")
+            lines.append(f"{_dotted(loc)} = {_shown(err['input'])}: unknown key; allowed keys: {allowed}")
         else:
-            lines.append(f"{_dotted(loc)} = {err['input']!r}: {err['msg']}")
+            lines.append(f"{_dotted(loc)} = {_shown(err['input'])}: {err['msg']}")
     return ConfigError(lines, source)
 
 
+def _shown(value: object) -> str:
+    """``repr(value)`` for a problem line, cut in the middle past :data:`MAX_SHOWN` characters so that the line
+    stays readable; an integer too long for ``repr`` (Python's digit limit) shown by its size."""
+    try:
+        text = repr(value)
+    except ValueError:
+        return f"<an integer of {value.bit_length()} bits>"
+    return text if len(text) <= MAX_SHOWN else f"{text[:MAX_SHOWN - 20]}...{text[-12:]} ({len(text)} characters)"
+
+
 def _dotted(loc: tuple[str, ...]) -> str:
-    return ".".join(loc) if loc else "(top level)"
+    """``loc`` as a TOML dotted key, a key that is not bare quoted (``spc."a b"``), so that a problem stays
+    one line naming its key even for an empty key or one with spaces, dots or line breaks."""
+    from hvisph.config.toml_text import toml_key  # lazy: toml_text imports this module
+
+    return ".".join(toml_key(key) for key in loc) if loc else "(top level)"
 
 
 def _model_at(model: type[BaseModel], loc: tuple[str, ...]) -> type[BaseModel]:

@@ -8,6 +8,7 @@ normal, zero-yaw impact; an oblique or yawed impact with ``geometry`` left out r
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar, Literal, Self
 
 from pydantic import Field, model_validator
@@ -194,9 +195,12 @@ class DirectConfig(_CraterRunConfig):
     def _derive(self) -> None:
         super()._derive()
         size = self.TARGET_SIZE_IN_DIAMETERS * self.projectile.d_mm
-        for name in ("target_depth_mm", "target_radius_mm"):
-            if getattr(self, name) is None:
-                fill_derived(self, **{name: size})
+        left_out = [name for name in ("target_depth_mm", "target_radius_mm") if getattr(self, name) is None]
+        if left_out and not math.isfinite(size):  # a d_mm near the largest float: refused before it is an inf size
+            raise rule_error([("projectile.d_mm", self.projectile.d_mm,
+                               f"too large for the default target size {self.TARGET_SIZE_IN_DIAMETERS:g} x d_mm "
+                               f"(it overflows): give {' and '.join(left_out)}")])
+        fill_derived(self, **dict.fromkeys(left_out, size))
 
     def _plates(self) -> dict[str, float]:
         return {**super()._plates(), "target_depth_mm": self.target_depth_mm}
