@@ -76,3 +76,10 @@ def test_cli_refuses_a_machine_filling_run_before_building_anything(monkeypatch,
     # the count it names is the geometry's: about (meridian area of the model) / dx^2
     count = int(result.output.split("about ")[1].split(" SPH")[0].replace(",", ""))
     assert count == pytest.approx(SPCConfig().estimated_particles * (0.2 / 0.0001) ** 2, rel=1e-3)
+
+
+@pytest.mark.parametrize("dx_mm", [1e-200, 5e-324])
+def test_a_spacing_whose_powers_underflow_is_refused_not_crashed(dx_mm):
+    cfg = SPCConfig.from_dict({"resolution_mm": dx_mm})
+    with pytest.raises(ConfigError, match="resolution_mm"):
+        cfg.require_budget()

@@ -27,6 +27,8 @@ import os
 BYTES_PER_PARTICLE = {"rz": 2200, "planar": 2200, "3d": 3100}
 #: fraction of the machine's physical memory a run may plan to use when numerics.max_particles is left out
 DEFAULT_MEMORY_FRACTION = 0.5
+#: the count reported for a model beyond any budget (a spacing so small that dx^n underflows)
+MAX_COUNT = 2**63 - 1
 #: physical memory assumed where the operating system does not say (bytes)
 FALLBACK_MEMORY_BYTES = 8 * 2**30
 
@@ -71,4 +73,7 @@ def plate_measure_mm(radius_mm: float, thickness_mm: float, geometry: str) -> fl
 def estimated_particles(measures_mm: list[float], dx_mm: float, geometry: str, mirror_planes: int) -> int:
     """Particles of bodies of the given measures (module docstring) at spacing ``dx_mm``."""
     dim = 3 if geometry == "3d" else 2
-    return int(math.ceil(sum(measures_mm) / dx_mm**dim / 2.0**mirror_planes))
+    count = sum(measures_mm) / 2.0**mirror_planes
+    for _ in range(dim):   # one division per dimension: dx^n itself can underflow to zero
+        count /= dx_mm
+    return int(math.ceil(count)) if count < MAX_COUNT else MAX_COUNT
