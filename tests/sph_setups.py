@@ -1,7 +1,7 @@
 """Shared builders for the SPH verification tests (tests/test_sph_*.py).
 
 Set-up only: particle lattices, material rows, solver construction and signal helpers. The reference
-numbers the tests compare against are derived in the tests themselves (physics.md section 7).
+numbers the tests compare against are derived in the tests themselves (docs/physics.md sections 7.1-7.3).
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ from hvisph.sph.solver import SPHNumerics, SPHSolver
 from hvisph.sph.state import Particles
 from hvisph.studies.plate_impact import flyer_and_target
 
-# Al 6061-T6 of the seed paper's Table 1 (physics.md section 7): rho0, C1, S1, G, Y0 = A
+# Al 6061-T6 of the seed paper's Table 1 (docs/materials.md, "Constants"; K and c_L: docs/physics.md
+# section 7.2): rho0, C1, S1, G, Y0 = A
 RHO0 = 2703.0
 C1 = 5240.0
 S1 = 1.4

@@ -12,7 +12,7 @@ from hvisph.sph.solver import SPHNumerics, SPHSolver
 
 TABLE = pack_table(["al6061-t6"])
 DX = 0.5e-3
-C_L = 6347.0          # longitudinal wave speed of 6061-T6 (physics.md 7.3)
+C_L = 6347.0          # longitudinal wave speed of 6061-T6 (docs/physics.md section 7.2)
 
 
 def column(length: int, joined: bool, z_p: float = 0.0, width: float = 4.0, radius: int = 40,

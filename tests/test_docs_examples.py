@@ -121,3 +121,30 @@ def test_example_config_loads_for_its_command(path):
     assert command in LOADERS, (f"{path.relative_to(ROOT)}: its header comment must show the hvisph command "
                                 f"that reads it, one of {sorted(LOADERS)}")
     LOADERS[command](path)
+
+
+def test_code_cites_only_sections_docs_physics_has():
+    """A "docs/physics.md section N.M" (or "sections N-M", "physics.md §N") citation in the code, the
+    tests, bench/ or examples/ (*.py, *.toml) names a heading number of docs/physics.md (``## 3. ...``,
+    ``### 3.2 ...``), and none cites a numbered test of physics.md, which has none: a section of a reference
+    kept outside the repo cannot be looked up. Failures name file:line and the missing number."""
+    heading = re.compile(r"^#{2,}\s+(\d+(?:\.\d+)*)\.?\s", re.MULTILINE)
+    have = set(heading.findall((ROOT / "docs" / "physics.md").read_text(encoding="utf-8")))
+    assert {"1", "7"} <= have, "no numbered headings parsed from docs/physics.md"
+    number = r"\d+(?:\.\d+)?"
+    cite = re.compile(rf"physics\.md(?:'s)?[\s#(,]*(?:sections?\s*|§\s*)?"
+                      rf"({number}(?:\s*(?:-|,|and)\s*{number})*)")
+    test_number = re.compile(r"physics\.md\b[^\n]{0,40}?\btests?\s+\d+")
+    bad = []
+    for path in sorted(p for folder in ("src", "tests", "bench", "examples") for ext in ("py", "toml")
+                       for p in (ROOT / folder).rglob(f"*.{ext}")):
+        text = path.read_text(encoding="utf-8")
+        if "physics.md" not in text:
+            continue
+        def where(m, path=path, text=text):
+            return f"{path.relative_to(ROOT)}:{text.count(chr(10), 0, m.start()) + 1}"
+        for m in cite.finditer(text):
+            bad += [f"{where(m)}: section {n}" for n in re.findall(number, m.group(1)) if n not in have]
+        bad += [f"{where(m)}: {m.group(0)!r} (physics.md has no numbered tests)"
+                for m in test_number.finditer(text)]
+    assert not bad, "citations of docs/physics.md sections it does not have:\n" + "\n".join(bad)

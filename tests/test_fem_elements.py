@@ -55,7 +55,7 @@ def test_quad_geometry_unit_square_and_rectangle_volume():
     assert np.allclose(bz * 2 * h, [-1, -1, 1, 1])
     assert area == pytest.approx(h * h)
     assert vol == pytest.approx(math.pi * ((2 * h) ** 2 - h ** 2) * h, rel=1e-14)
-    # critical length away from the hoop term: h / sqrt(2) = A / diagonal (physics.md section 4)
+    # critical length away from the hoop term: h / sqrt(2) = A / diagonal (docs/physics.md section 4.1)
     # with the hoop row (1/(4 rbar))^2 per node: 1/sqrt(2/h^2 + 4/(16 (1.5h)^2)) = h/sqrt(2 + 1/9)
     assert quad_critical_length(br, bz, rbar) == pytest.approx(h / math.sqrt(2.0 + 1.0 / 9.0), rel=1e-12)
 

@@ -1,6 +1,6 @@
 """FE stepper: energy conservation in elastic vibration, hourglass energy in a block impact.
 
-Al 6061-T6 (Table 1): c_L = 6347 m/s, HEL 0.678 GPa (u_HEL = 39.5 m/s, physics.md section 7).
+Al 6061-T6 (Table 1): c_L = 6347 m/s, HEL 0.678 GPa (u_HEL = 39.5 m/s, docs/physics.md section 7.2).
 """
 
 import math

@@ -2,7 +2,7 @@
 and an elastic run that must stay mirror-symmetric and agree with the quarter model.
 
 Material for the dashpot and run checks: Al 6061-T6 of the seed paper's Table 1 (rho0 = 2703 kg/m3,
-C1 = 5240 m/s, G = 26 GPa): c_L = sqrt((rho0 C1^2 + 4G/3) / rho0) (physics.md section 7, test 3).
+C1 = 5240 m/s, G = 26 GPa): c_L = sqrt((rho0 C1^2 + 4G/3) / rho0) (docs/physics.md section 7.2).
 """
 
 import math

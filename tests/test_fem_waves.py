@@ -1,7 +1,7 @@
 """FE far field: elastic plane waves (speed, amplitude) and the Lysmer-Kuhlemeyer dashpot boundary.
 
 Material: Al 6061-T6 of the seed paper's Table 1 (rho0 = 2703 kg/m3, C1 = 5240 m/s, G = 26 GPa), so
-K = rho0 C1^2 = 74.22 GPa and c_L = sqrt((K + 4G/3)/rho0) = 6347 m/s (physics.md section 7, test 3).
+K = rho0 C1^2 = 74.22 GPa and c_L = sqrt((K + 4G/3)/rho0) = 6347 m/s (docs/physics.md section 7.2).
 Columns are laterally confined (every node's lateral velocity held at 0: uniaxial strain), driven by a
 piston at z = 0 at 1 m/s, far below the Hugoniot elastic limit (u_HEL = 39.5 m/s): the response is
 linear elastic, and a 1D wave of particle velocity u carries the stress sigma_zz = -rho0 c_L u.
@@ -119,8 +119,8 @@ def test_dashpot_absorbs_normal_longitudinal_pulse(geometry):
     # free end: the compressive pulse comes back inverted (tensile, ratio > 0) and whole up to the
     # numerics of a 20-element pulse on a 160-element round trip: the linear bulk viscosity (C_L = 0.2)
     # damps its compressive passage by ~12 %, dispersion adds a ~7 % overshoot without it (seen with
-    # the viscosity off: 1.07), hence the band 0.8-1.2. Dashpot end: |ratio| < 10 % (brief,
-    # physics.md test 11); a matched impedance gives ~1 % here.
+    # the viscosity off: 1.07), hence the band 0.8-1.2. Dashpot end: |ratio| < 10 % (set
+    # here; docs/physics.md section 4.2: exact at normal incidence); a matched impedance gives ~1 % here.
     free, _ = _reflection_ratio(geometry, dashpot=False)
     absorbed, stepper = _reflection_ratio(geometry, dashpot=True)
     assert 0.8 < free < 1.2

@@ -26,7 +26,7 @@ def _with_eos(base: str, **eos_changes) -> np.ndarray:
     return MaterialModel.model_validate(data).pack()
 
 
-# --- Hugoniot of a symmetric impact (physics.md section 7: up = v/2, Us = C1 + S1 up, p = rho0 Us up,
+# --- Hugoniot of a symmetric impact (docs/physics.md section 7.1: up = v/2, Us = C1 + S1 up, p = rho0 Us up,
 # rho = rho0 Us/(Us - up), de = up^2/2). The reference numbers are quoted to 4-5 digits, so the tolerance is
 # half a unit of the last quoted digit.
 @pytest.mark.parametrize("mp, v, us_km_s, p_gpa, rho, de_mj", [

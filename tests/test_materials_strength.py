@@ -17,8 +17,8 @@ G, RHO0, C1 = 26e9, 2703.0, 5240.0
 
 
 def test_hugoniot_elastic_limit_6061():
-    # physics.md section 7: K = rho0 C1^2 = 74.22 GPa, sigma_HEL = Y (K + 4G/3)/(2G) = 0.678 GPa (quoted to 3
-    # digits: tolerance half a unit of the last digit).
+    # docs/physics.md section 7.2: K = rho0 C1^2 = 74.22 GPa, sigma_HEL = Y (K + 4G/3)/(2G) = 0.678 GPa
+    # (quoted to 3 digits: tolerance half a unit of the last digit).
     # Measured: 0.64 +/- 0.07 GPa (Lundergan & Herrmann 1963).
     k = RHO0 * C1**2
     assert k / 1e9 == pytest.approx(74.22, abs=5e-3)

@@ -1,4 +1,4 @@
-"""Core SPH solver checks against numbers that are not the code's own (physics.md section 7)."""
+"""Core SPH solver checks against numbers that are not the code's own (docs/physics.md section 7)."""
 
 import numpy as np
 import pytest
@@ -28,7 +28,8 @@ def lattice(z0, z1, n_lat, dx, geometry, rho=RHO0):
 
 @pytest.mark.parametrize("geometry", ["planar", "rz"])
 def test_flyer_plate_hugoniot_at_2_km_s(geometry):
-    """6061-T6 on 6061-T6 at 2 km/s: u_p = 1.0 km/s, p = 17.95 GPa, Us = 6.640 km/s (physics.md 7.1).
+    """6061-T6 on 6061-T6 at 2 km/s: u_p = 1.0 km/s, p = 17.95 GPa, Us = 6.640 km/s (docs/physics.md
+    section 7.1).
 
     Sampled near the axis / mirror plane 0.5-1.5 mm into the target at t = 0.5 us, before the lateral
     release from r = 6 mm arrives (it travels at most c_L ~ 6.3 km/s x 0.5 us = 3.2 mm). Tolerances: the
@@ -108,12 +109,12 @@ def test_rz_uniform_compression_at_rest_stays_at_rest():
 
 
 def test_rz_linear_velocity_field_gives_exact_strain_rates():
-    """v_r = a r, v_z = b z: div v = 2a + b including the hoop rate v_r/r = a (physics.md 7.8), and the
-    deviatoric rates 2G(eps - tr/3) with eps = (b, a, a) in (zz, rr, tt). On the lattice interior beyond
+    """v_r = a r, v_z = b z: div v = 2a + b including the hoop rate v_r/r = a (docs/physics.md section 2.1), and
+    the deviatoric rates 2G(eps - tr/3) with eps = (b, a, a) in (zz, rr, tt). On the lattice interior beyond
     three spacings from the axis (the first three rings carry the axis factors, tests/test_sph_rz_uniform.py)
-    the SPH gradient of a linear field is exact up to the lattice-sum error of the first kernel moment,
-    < 1e-2 at h = 1.3 dx (Poisson summation), and the hoop correction adds that error once more to
-    eps_rr: 2e-2 on the divergence; the hoop term is exact."""
+    the SPH gradient of a linear field is exact up to the lattice-sum error of the first kernel moment, < 1e-2
+    at h = 1.3 dx (Poisson summation), and the hoop correction adds that error once more to eps_rr: 2e-2 on
+    the divergence; the hoop term is exact."""
     dx, a, b = 1e-4, 1e3, 2e3
     p = lattice(0.0, 30 * dx, 30, dx, "rz")
     p.v[:, 0] = b * p.x[:, 0]

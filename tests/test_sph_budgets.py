@@ -1,6 +1,7 @@
-"""Energy and momentum budgets of elastic-plastic impacts with damage on (physics.md 7.10), and a 3D smoke test.
+"""Energy and momentum budgets of elastic-plastic impacts with damage on (docs/physics.md sections 1-2),
+and a 3D smoke test.
 
-Pass criteria of physics.md 7.10 (plasticity and Johnson-Cook failure on, no XSPH):
+Pass criteria (set here; plasticity and Johnson-Cook failure on, no XSPH):
   * |E - E0| / KE0 < 1e-3 (the seed paper accepted 5%). The semi-discrete scheme conserves
     sum m (e + v^2/2) exactly (test_sph_identities.py), so what remains is the time-integration error
     of the second-order KDK step at CFL 0.3, ~1e-5 over a few hundred steps. The radial return and
@@ -9,8 +10,8 @@ Pass criteria of physics.md 7.10 (plasticity and Johnson-Cook failure on, no XSP
   * momentum: exact per pair in planar and 3D and the KDK kicks are linear in the rates, so
     P drifts by round-off only: < 1e-12 |P0| (~1e-16 per step times the momentum exchanged, ~ |P0|,
     over a few hundred steps gives ~1e-14).
-  * r-z axial momentum: physics.md allows < 1e-3 for Form A; this solver's pair forces are symmetric and
-    its hoop terms radial, so round-off again.
+  * r-z axial momentum: round-off again (docs/physics.md section 2): this solver's pair forces are exactly
+    antisymmetric and its hoop terms radial.
 """
 
 from __future__ import annotations
@@ -93,8 +94,8 @@ def test_rz_energy(rz_run):
 
 
 def test_rz_axial_momentum(rz_run):
-    """Axial momentum in r-z: round-off (physics.md 7.10 allows 1e-3 for Form A; this solver's
-    symmetric ring-weighted pair forces with radial-only hoop terms make it exact, test_sph_identities).
+    """Axial momentum in r-z: round-off (docs/physics.md section 2: this solver's symmetric
+    ring-weighted pair forces with radial-only hoop terms make it exact, test_sph_identities).
     """
     solver, _, dp = rz_run
     print(f"rz: dP_z/|P0| = {dp[0]:.3e}")

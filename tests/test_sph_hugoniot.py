@@ -1,4 +1,4 @@
-"""Flyer-plate Hugoniot (physics.md 7.1-7.2): symmetric 6061-T6 impact at 2 km/s, planar and r-z.
+"""Flyer-plate Hugoniot (docs/physics.md section 7.1): symmetric 6061-T6 impact at 2 km/s, planar and r-z.
 
 Reference state (Rankine-Hugoniot, symmetric impact of identical plates, linear Us-up law):
     up = v/2 = 1.0 km/s,  Us = C1 + S1 up = 5.240 + 1.4 * 1.0 = 6.640 km/s,

@@ -1,4 +1,4 @@
-"""Discrete conservation identities of the SPH rates for random particle states (physics.md 1, 2).
+"""Discrete conservation identities of the SPH rates for random particle states (docs/physics.md sections 1-2).
 
 For any state the semi-discrete scheme must satisfy, to round-off,
     energy:    sum_i m_i (v_i . a_i + de_i/dt) = 0     (planar, r-z, 3D; with mirror ghosts)

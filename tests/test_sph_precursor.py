@@ -1,4 +1,5 @@
-"""Elastic precursor (Wilkins-type, physics.md 7.3): 6061-T6 flyer at 200 m/s onto a target at rest, planar.
+"""Elastic precursor (Wilkins-type, docs/physics.md sections 7.2-7.3): 6061-T6 flyer at 200 m/s onto a target
+at rest, planar.
 
 Reference numbers (Table 1 of the seed paper; K = rho0 C1^2 = 74.22 GPa, G = 26 GPa, Y0 = A = 324 MPa):
     c_L      = sqrt((K + 4G/3)/rho0)       = 6347 m/s
@@ -54,7 +55,7 @@ SIGMA2, U_PLASTIC = _plastic_jump()
 
 
 def test_reference_numbers():
-    """The derived numbers match physics.md 7.3 (guards the formulas above against typos)."""
+    """The derived numbers match docs/physics.md sections 7.2-7.3 (guards the formulas above against typos)."""
     assert C_L == pytest.approx(6347.0, abs=1.0)
     assert SIGMA_HEL == pytest.approx(0.678e9, rel=2e-3)
     assert U_HEL == pytest.approx(39.5, abs=0.1)

@@ -1,4 +1,5 @@
-"""Gray's colliding rubber rings (Gray, Monaghan & Swift 2001; physics.md 7.4), planar 2D: a stability test.
+"""Gray's colliding rubber rings (Gray, Monaghan & Swift 2001, docs/physics.md Sources), planar 2D:
+a stability test (set-up after that paper; the checks below are this test's own).
 
 Two elastic rings, E = 1e7 Pa, nu = 0.3975, rho = 1 kg/m3, inner/outer radii 0.03/0.04 m, centres at
 x = -/+0.041 m, moving at +/-0.059 c0 with c0 = sqrt(K/rho), K = E/(3(1 - 2 nu)) = 1.626e7 Pa: c0 = 4032 m/s,

@@ -1,4 +1,4 @@
-"""Uniform states in r-z (physics.md 7.8), the axis included.
+"""Uniform states in r-z (docs/physics.md section 2.1), the axis included.
 
 1. A block at rest at uniform compression stays at rest: in the interior (beyond the reach of the
    release waves from its free surfaces) the scheme balances a uniform stress exactly, also in the

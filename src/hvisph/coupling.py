@@ -4,7 +4,7 @@ The FE mesh fills the body minus the SPH core (:func:`hvisph.fem.mesh.far_field_
 ``interface="faces"``: the interface nodes lie on the core's lattice faces, dx/2 outside the outermost
 particle centres, so particles and elements never occupy the same volume).
 
-Join (after physics.md section 4, "recommended joined coupling", point 2): every FE element whose
+Join (docs/physics.md section 4, "Join"): every FE element whose
 centre lies within the largest SPH support of the core is also an SPH *boundary particle*, placed at the
 element's centre (the mean of its nodes) and moving with the mean of its node velocities, with the
 element's mass (the ring mass in r-z) and its own density, pressure, deviator and sound speed. Next to

@@ -1,7 +1,7 @@
 """The particle count and memory of a run, computed from its config before any lattice is built.
 
 Count: a body filled with a lattice of spacing dx holds about its measure over dx^n particles, with the
-measure of the geometry it is built in (docs/physics.md section 1):
+measure of the geometry it is built in (r-z ring masses: docs/physics.md section 2.1):
 
 * ``"rz"``: the area of its meridian half-plane (sphere pi d^2 / 8; cylinder of diameter D and length L,
   D L / 2; plate of radius R and thickness t, R t), over dx^2;

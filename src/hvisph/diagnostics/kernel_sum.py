@@ -12,9 +12,10 @@ Kernel: the cubic B-spline (Monaghan 1992) with support ``2h``, ``q = r/h``,
 It is written here, not taken from the solver, so the diagnostic stands on its own; ``h`` is read as
 stored in the state. Volumes (:func:`particle_volumes`): ``V = m/rho`` in 3D and planar (where ``m`` is the
 mass per unit depth); in r-z the area-weighted form ``V = m/(2 pi r rho)`` (the ring's cross-section) with
-the 2D kernel in the (z, r) half-plane, ``r`` regularised as ``max(r, h/4)`` as in the solver's Form A
-(physics.md section 2). Mirror planes (the r-z axis, symmetry planes of a reduced model) get ghost
-images of the particles within ``2h`` so that ``C`` next to them is not halved.
+the 2D kernel in the (z, r) half-plane, ``r`` regularised as ``max(r, h/4)`` as in the solver's planar
+areas of the hoop correction (docs/physics.md section 2.1). Mirror planes (the r-z axis, symmetry planes
+of a reduced model) get ghost images of the particles within ``2h`` so that ``C`` next to them is not
+halved.
 
 The sums use a hashed cell list (cells of size ``2 max h``) and a Numba loop over the evaluation points.
 """

@@ -1,7 +1,7 @@
 """Axisymmetric 4-node quadrilateral with one-point integration and viscous hourglass control.
 
 Nodes a = 0..3 run counter-clockwise in the (r, z) half-plane; stored coordinates are (z, r)
-(:mod:`hvisph.fem.mesh_state`). Geometry (physics.md section 4, 1-based there, 0-based here):
+(:mod:`hvisph.fem.mesh_state`). Geometry (docs/physics.md section 4.1):
 
     2A  = (r2 - r0)(z3 - z1) + (r1 - r3)(z2 - z0)
     b_r = [z1 - z3, z2 - z0, z3 - z1, z0 - z2] / (2A)       (mean dN_a/dr over the element)
@@ -21,7 +21,7 @@ the power identity sum_a f_a . v_a = -V sigma : D in the tests]:
     f_a,r = -V (sigma_rr b_r,a + sigma_rz b_z,a + sigma_tt / (4 rbar))
     f_a,z = -V (sigma_rz b_r,a + sigma_zz b_z,a)
 
-Viscous hourglass control (Flanagan & Belytschko 1981; physics.md section 4):
+Viscous hourglass control (Flanagan & Belytschko 1981; docs/physics.md section 4):
 
     Gamma = (1, -1, 1, -1),   gamma = Gamma - (Gamma.r) b_r - (Gamma.z) b_z
     q_k = gamma . v_k (k = r, z),   f_a,k -= kappa rho c_L sqrt(A) (2 pi rbar) q_k gamma_a / 4
@@ -36,7 +36,7 @@ kappa = 0.1 is the DYNA and Autodyn default]. c_L = sqrt(c^2 + 4G/(3 rho)).
 Critical length for the time step [D from the element bound omega_max^2 <= 4 c_L^2 sum_a |B_a|^2 of a
 one-point element with lumped mass V/4, FB81-type]: l_e = 1 / sqrt(sum_a (b_r,a^2 + b_z,a^2 +
 (1/(4 rbar))^2)), the last term the hoop row of B; a square of side h far from the axis gives h/sqrt(2) =
-A / diagonal, physics.md's length. The viscosity length is sqrt(A).
+A / diagonal (docs/physics.md section 4.1). The viscosity length is sqrt(A).
 """
 
 from __future__ import annotations

@@ -19,10 +19,10 @@ lattice faces are at whole multiples of dx. ``interface`` chooses where the FE b
   outermost real particles, staggered by dx/2 along the interface.
 * ``"particles"``: through the centres of the outermost particle layers, at r = core_radius - dx/2
   and at depth core_depth - dx/2; interface node coordinates are (k + 1/2) dx, so every interface
-  node coincides with a particle (physics.md section 4, join rule 1: the particle and its node move as
-  one), and the FE overlaps the outermost half cell of the core. The node columns / rows inside the
-  core's span are then 0, dx/2, 3dx/2, ... : the element next to the axis (or symmetry plane) and the one
-  under the front face are dx/2 thick.
+  node coincides with a particle (a particle and its node can then move as one; the join of
+  docs/physics.md section 4 uses ``"faces"``), and the FE overlaps the outermost half cell of the core.
+  The node columns / rows inside the core's span are then 0, dx/2, 3dx/2, ... : the element next to the
+  axis (or symmetry plane) and the one under the front face are dx/2 thick.
 
 Away from the core the element size grows geometrically (:func:`graded_sizes`): the first element
 beyond the interface is exactly dx, each next one ``growth`` times larger (the factor is lowered just

@@ -1,7 +1,7 @@
 """Non-reflecting far-field boundary: Lysmer-Kuhlemeyer (1969) viscous dashpots on outer faces.
 
 A plane wave meeting a boundary face at normal incidence is absorbed exactly when the face carries the
-traction of the missing half-space, t = -rho (c_L v_n n + c_S v_t) (physics.md section 4; the analogue of
+traction of the missing half-space, t = -rho (c_L v_n n + c_S v_t) (docs/physics.md section 4.2; the analogue of
 Autodyn's Transmit boundary). Lumped to the nodes of every boundary face f,
 
     f_a = -sum_f A_a^f rho0 (c_L (v_a . n_f) n_f + c_S (v_a - (v_a . n_f) n_f)) = -C_a v_a,
@@ -13,8 +13,8 @@ same split the one-point elements make of a uniform traction (f_a = -V sigma.B_a
 element face half (r-z) or a quarter (3D rectangle) of the face area times the traction) and the same
 as the lumped mass, so a uniform normal motion sees the impedance of the continued mesh:
 
-* r-z segment (a, b) of length ds: the ring area A_f = 2 pi ds (r_a + r_b)/2 (physics.md's
-  A_n = 2 pi r ds at the segment's mid radius), A_a = A_f / 2;
+* r-z segment (a, b) of length ds: the ring area A_f = 2 pi ds (r_a + r_b)/2 (the
+  ring area 2 pi r ds at the segment's mid radius, docs/physics.md section 4.2), A_a = A_f / 2;
 * 3D quadrilateral: A_f = |d_1 x d_2| / 2 with the diagonals d_1, d_2 (exact for a plane face),
   A_a = A_f / 4.
 

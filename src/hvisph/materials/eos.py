@@ -39,7 +39,7 @@ HUGONIOT_CAP = 0.9
 #: densities below this fraction of rho0 are raised to it before dividing by rho (guards rho = 0)
 DENSITY_FLOOR = 1e-12
 #: Tillotson: below this eta = rho/rho0, and unless e >= E_cv, the material carries no pressure
-#: (fractured / cavitated; physics.md section 3, as in the Melosh-type implementations)
+#: (fractured / cavitated; docs/physics.md section 3.3, as in the Melosh-type implementations)
 TILLOTSON_ETA_LIMIT = 0.9
 #: Tillotson: w = 1 + e/(E0 eta^2) is kept above this value; only reached for e < -0.9 E0 eta^2, an
 #: unphysical negative energy (e >= 0 on every isentrope from the reference state)
@@ -56,7 +56,7 @@ def _floored_soundspeed(c2, c_ref):
 def linear_hugoniot(mu, rho0, c0, s1):
     """Hugoniot of the linear Us = c0 + s1 up law as a function of mu = rho/rho0 - 1.
 
-    Returns (p_H, e_H, dp_H/dmu, de_H/dmu) with (physics.md section 3; derivatives [D])
+    Returns (p_H, e_H, dp_H/dmu, de_H/dmu) with (docs/physics.md section 3.3; derivatives [D])
 
         p_H = rho0 c0^2 mu (1 + mu) / [1 - (s1-1) mu]^2
         e_H = p_H mu / (2 rho0 (1 + mu)) = c0^2 mu^2 / (2 [1 - (s1-1) mu]^2)
@@ -241,7 +241,7 @@ def soundspeed_array(rho, e, mp: np.ndarray) -> np.ndarray:
 def hugoniot_state(mp: np.ndarray, up):
     """Shocked state (Us, p, rho, e) reached from rest at the reference state for particle velocity ``up``.
 
-    Rankine-Hugoniot jump conditions with the linear law of a Mie-Grueneisen row (physics.md section 7):
+    Rankine-Hugoniot jump conditions with the linear law of a Mie-Grueneisen row (docs/physics.md section 7.1):
     Us = C1 + S1 up, p = rho0 Us up, rho = rho0 Us/(Us - up), e = up^2/2. A symmetric impact at speed v
     has up = v/2. ``up`` may be a scalar or an array.
     """

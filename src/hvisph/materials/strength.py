@@ -74,7 +74,7 @@ def radial_return(s6, Y, G):
 
 
 def hugoniot_elastic_limit(K: float, G: float, Y: float) -> float:
-    """Longitudinal stress at the Hugoniot elastic limit under uniaxial strain (physics.md section 7):
+    """Longitudinal stress at the Hugoniot elastic limit under uniaxial strain (docs/physics.md section 7.2):
 
         sigma_HEL = Y (K + 4G/3) / (2G)
 

@@ -40,7 +40,7 @@ Bodies: by default every pair interacts through the full stress, so bodies in co
 (as the SPH parts of an Autodyn model do); they come apart where the material fails (no tension, no
 shear). With ``contact`` (numerics ``contact_between_bodies``), pairs from different bodies see only each
 other's compressive pressure (sigma -> -max(p, 0) I): bodies push but do not stick or transmit shear,
-Spheral's treatment of material interfaces (physics.md section 5). Such a pair then adds only its
+Spheral's treatment of material interfaces (docs/physics.md section 1). Such a pair then adds only its
 divergence - sum_j (m_j/(c_i rho_i)) v_ij . gW to the continuity equation (output ``xdiv``), not to L,
 so the contact pressure's work and the density change stay consistent and no shear enters the deviator.
 

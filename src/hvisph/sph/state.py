@@ -1,6 +1,6 @@
 """Particle state: plain struct-of-arrays NumPy data, one container for every body of a run.
 
-Geometry conventions (docs/physics.md, SPH):
+Geometry conventions (docs/physics.md sections 1-2; r-z: section 2.1):
 
 * ``"planar"`` -- 2D plane strain, positions ``(x, y)``;
 * ``"rz"``     -- axisymmetric, positions ``(z, r)`` with ``r >= 0`` (axis is ``r = 0``); the mass of a
