@@ -241,8 +241,8 @@ class CraterGrowthMonitor:
 
     * Growth (default): the crater has stopped growing when the window brought no new maximum: the
       deepest sample in it exceeds the deepest sample up to its start by less than ``tolerance_m``. That
-      bounds the growth rate over the window by ``tolerance_m / window_s`` (physics.md section 6
-      suggests ``|dz/dt| < ~10 m/s``, e.g. 0.1 mm over 10 us), and a crater that recedes after its peak
+      bounds the growth rate over the window by ``tolerance_m / window_s`` (the defaults, 0.05 mm over
+      2 us, 25 m/s: under 1% of the impact speed), and a crater that recedes after its peak
       has stopped growing too. :attr:`depth_m` is then the deepest sample: the depth of the cavity when
       it stopped growing (the seed paper ran its SPC model "up to the point when the crater has stopped
       increasing in size"). The recession after the peak, 0.1 mm/us for as long as a run goes on in a
