@@ -11,3 +11,8 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
+
+# before any kernel is loaded: drop compiled kernels that an edit of another module made stale
+from hvisph.kernel_cache import ensure_fresh  # noqa: E402
+
+ensure_fresh()
