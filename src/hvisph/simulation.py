@@ -7,7 +7,12 @@ than two particle spacings, so the quiet time before the first contact never cou
 ``t_end``. A guard failure (NaN, time-step collapse, energy drift) saves the state to ``checkpoint.h5``,
 writes ``summary.json`` with ``status = "failed"`` and the message, and raises :class:`RunFailed`.
 A folder holding an unfinished run with a checkpoint is resumed from it: the state, the time step, the
-rates of the last evaluation and the crater samples are restored, so the run continues with the same numbers.
+rates of the last evaluation, the crater samples and the debris record (tip samples and the fragment
+measures of the last frame before the debris reached the rear wall) are restored, so the run continues with
+the same numbers and ends with the summary of the run that was not stopped (but for ``wall_s``,
+``particle_steps_per_s`` and ``resumed``). The run holds the run folder's lock
+(:class:`~hvisph.io.runfolder.RunFolder`) until it ends; a file it cannot write stops it with
+:class:`~hvisph.io.runfolder.RunFolderWriteError` and leaves the last checkpoint to resume from.
 """
 
 from __future__ import annotations
@@ -96,7 +101,9 @@ class CraterRun:
         self.projectile_mass = float(scenario.particles.m[scenario.particles.body == scenario.projectile_body].sum())
         self.debris_times: list[float] = []
         self.debris_tips: list[float] = []
-        self.debris = None
+        self.debris = None                            # the last frame's cloud (not checkpointed) ...
+        self.debris_fraction = math.nan               # ... and what the summary takes from it (checkpointed)
+        self.debris_core: bool | None = None
         self.monitor = CraterGrowthMonitor(control.crater_tolerance_m, control.crater_window_s, settle=self.SETTLE)
         self.depth_m = 0.0
         self.peak_depth_m = math.nan      # deepest crater measured at an output (finite ones)
@@ -118,7 +125,16 @@ class CraterRun:
         return {"geometry": self.scenario.geometry, "time_s": s.time, "step": s.step_count, "dt_s": s.dt,
                 "dt_first_s": s.dt_first, "energy0_j": s.energy0, "energy_ref_j": s.energy_ref,
                 "next_snapshot_s": self.next_snapshot, "depth_m": self.depth_m,
-                "peak_depth_m": self.peak_depth_m}
+                "peak_depth_m": self.peak_depth_m, "debris_fraction": self.debris_fraction,
+                # the unfragmented-core flag: -1 while no frame was measured (None)
+                "debris_core": -1 if self.debris_core is None else int(self.debris_core)}
+
+    def _extra_arrays(self) -> dict[str, np.ndarray]:
+        """Arrays a kind of run adds to the checkpoint (restored by :meth:`_restore_extra`)."""
+        return {}
+
+    def _restore_extra(self, scalars: dict, extra: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`_extra_arrays` saved."""
 
     def save(self) -> None:
         s = self.solver
@@ -134,6 +150,7 @@ class CraterRun:
         for k, rb in enumerate(s.rigid_bodies):
             t = rb.tally
             extra[f"rigid{k}"] = np.concatenate([[t.mass], t.momentum, [t.kinetic_energy, t.internal_energy, t.count]])
+        extra.update(self._extra_arrays())
         save_checkpoint(self.folder.checkpoint_h5, s.state, self._scalars(), extra)
 
     def _restore(self) -> None:
@@ -167,6 +184,11 @@ class CraterRun:
         self.debris_tips.extend(extra["debris_tip"].tolist())
         self.monitor.times.extend(extra["monitor_t"].tolist())
         self.monitor.depths.extend(extra["monitor_depth"].tolist())
+        # a checkpoint of an older hvisph lacks the fragment measures: the summary then leaves them out
+        self.debris_fraction = float(sc.get("debris_fraction", math.nan))
+        core = int(sc.get("debris_core", -1))
+        self.debris_core = None if core < 0 else bool(core)
+        self._restore_extra(sc, extra)
 
     # ------------------------------------------------------------------ diagnostics
     def measure_crater(self) -> float:
@@ -214,6 +236,8 @@ class CraterRun:
         self.debris_times.append(self.solver.time)
         self.debris_tips.append(tip)
         self.debris = cloud
+        self.debris_fraction = float(cloud.largest_projectile_fraction)
+        self.debris_core = bool(cloud.unfragmented_core)
 
     def _history_row(self) -> None:
         s = self.solver
@@ -225,7 +249,21 @@ class CraterRun:
 
     # ------------------------------------------------------------------ loop
     def run(self, progress: Callable[["CraterRun"], None] | None = None) -> dict:
-        """Step until the crater stops growing or t_end; returns the summary (also in summary.json)."""
+        """Step until the crater stops growing or t_end; returns the summary (also in summary.json).
+        The run folder's lock is released when this returns or raises."""
+        try:
+            return self._run(progress)
+        finally:
+            try:
+                self.history.close()
+            finally:
+                self.folder.release()
+
+    def _stop_reason(self, reason: str) -> str:
+        """The summary's ``stop_reason`` of a finished run, given the loop's own."""
+        return reason
+
+    def _run(self, progress: Callable[["CraterRun"], None] | None) -> dict:
         s = self.solver
         c = self.control
         start = wallclock.perf_counter()
@@ -249,15 +287,13 @@ class CraterRun:
             summary = self.summary(wallclock.perf_counter() - start, s.step_count - steps0, "failed")
             summary["error"] = str(exc)
             self.folder.write_summary(summary)
-            self.history.close()
             raise RunFailed(f"{exc}; state saved to {self.folder.checkpoint_h5}") from exc
         self._history_row()
         self.snapshots.write(s.state, s.time, s.step_count)
         self.save()
         summary = self.summary(wallclock.perf_counter() - start, s.step_count - steps0, STATUS_FINISHED)
-        summary["stop_reason"] = reason
+        summary["stop_reason"] = self._stop_reason(reason)
         self.folder.write_summary(summary)
-        self.history.close()
         if c.figures:
             from hvisph.plots import write_run_figures
 
@@ -333,9 +369,9 @@ class CraterRun:
         after = tips > self.scenario.debris_from
         if after.sum() >= 2:
             out["tip_velocity_km_s"] = tip_velocity(times[after], tips[after]) * 1e-3
-        if self.debris is not None:
-            out["largest_fragment_fraction"] = self.debris.largest_projectile_fraction
-            out["unfragmented_core"] = bool(self.debris.unfragmented_core)
+        if self.debris_core is not None:
+            out["largest_fragment_fraction"] = self.debris_fraction
+            out["unfragmented_core"] = self.debris_core
         return out
 
 
@@ -402,7 +438,9 @@ class WhippleRun(CraterRun):
     settled (the inherited growth monitor, fed the bulge: checkpointed and resumed with it) in a window that
     starts after the stress wave has crossed the wall and come back, or at t_end.
     The summary adds the final verdict and its measures, ``holds`` (verdict in ``HOLDING_VERDICTS``),
-    the most severe verdict read at any output (since the start, or since a resume) and the stop reason.
+    the most severe verdict read at any output and the stop reason. The verdicts read so far are
+    checkpointed, so a resumed run confirms a failing verdict and reports the worst one as the run that
+    was not stopped does.
     The front-face crater depth is still measured for the history.
     """
 
@@ -410,11 +448,17 @@ class WhippleRun(CraterRun):
     SETTLE = True
 
     def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
         self.wall_state = None
-        self.verdicts: list[str] = []
-        self.wall_hit = bool(self.monitor.times)
+        self.verdicts: list[str] = []         # filled from the checkpoint by a resume, in super().__init__
         self.stop_reason = "t_end"
+        super().__init__(*args, **kwargs)
+        self.wall_hit = bool(self.monitor.times)
+
+    def _extra_arrays(self) -> dict[str, np.ndarray]:
+        return {"verdicts": np.array([VERDICTS.index(v) for v in self.verdicts], dtype=np.int8)}
+
+    def _restore_extra(self, scalars: dict, extra: dict[str, np.ndarray]) -> None:
+        self.verdicts = [VERDICTS[i] for i in extra.get("verdicts", np.zeros(0, dtype=np.int8)).tolist()]
 
     def measure_wall(self):
         sc = self.scenario
@@ -459,12 +503,8 @@ class WhippleRun(CraterRun):
         window_start = self.solver.time - self.control.crater_window_s
         return window_start >= self.monitor.times[0] + WHIPPLE_SETTLE_TRANSITS * transit
 
-    def run(self, progress: Callable[["CraterRun"], None] | None = None) -> dict:
-        """Step until the rear wall fails, settles or t_end; returns the summary (also in summary.json)."""
-        summary = super().run(progress)
-        summary["stop_reason"] = self.stop_reason
-        self.folder.write_summary(summary)
-        return summary
+    def _stop_reason(self, reason: str) -> str:
+        return self.stop_reason
 
     def summary(self, wall_s: float, steps_run: int, status: str) -> dict:
         out = super().summary(wall_s, steps_run, status)

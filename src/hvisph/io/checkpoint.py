@@ -11,7 +11,8 @@ their own type (a float64 attribute is exact). File layout::
     /extra/<name>     optional further arrays (e.g. FE mesh state, rigid-body tallies)
 
 The file is written atomically (temporary file in the same folder, then :func:`os.replace`), so a crash or
-error while writing leaves the previous checkpoint intact.
+error while writing leaves the previous checkpoint intact. A checkpoint its filesystem has no room for is
+refused before HDF5 writes a byte (:func:`~hvisph.io.runfolder.check_free_space`).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import h5py
 import numpy as np
 
 import hvisph
-from hvisph.io.runfolder import atomic_replace
+from hvisph.io.runfolder import atomic_replace, check_free_space, hdf5_size
 from hvisph.sph.state import Particles
 
 CHECKPOINT_FORMAT = 1
@@ -74,6 +75,8 @@ def save_checkpoint(
     """
     _check_particles(particles)
     attrs = {k: _check_scalar(k, v) for k, v in scalars.items()}
+    extra_arrays = {name: np.asarray(a) for name, a in (extra_arrays or {}).items()}
+    check_free_space(path, hdf5_size([*particles.arrays().values(), *extra_arrays.values()]))
     with atomic_replace(path) as tmp:
         with h5py.File(tmp, "w") as f:
             for k, v in attrs.items():
@@ -84,8 +87,8 @@ def save_checkpoint(
             for name, a in particles.arrays().items():
                 g.create_dataset(name, data=a)
             g = f.create_group("extra")
-            for name, a in (extra_arrays or {}).items():
-                g.create_dataset(name, data=np.asarray(a))
+            for name, a in extra_arrays.items():
+                g.create_dataset(name, data=a)
 
 
 def _attr_value(value) -> Scalar:

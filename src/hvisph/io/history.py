@@ -4,6 +4,8 @@ The column names are fixed when the writer is made and carry their unit (``time_
 ``kinetic_j``, ...). Each row is written and flushed at once, so a run that is killed keeps every row it
 wrote (a process kill loses nothing that was flushed to the operating system). Floats are written with
 ``repr``, the shortest text that reads back to the same double, so the history loses no precision.
+A row that cannot be written (disk full, ...) raises :class:`~hvisph.io.runfolder.RunFolderWriteError`
+naming the file; the rows before it stay.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hvisph.io.runfolder import atomic_write_text
+from hvisph.io.runfolder import atomic_write_text, writing
 
 
 def _format(column: str, value) -> str:
@@ -54,9 +56,10 @@ class HistoryWriter:
             raise ValueError(
                 f"{str(self.path)!r} has columns {list(existing)}, but the writer was given {list(self.columns)}"
             )
-        if existing is not None:
-            _drop_partial_last_line(self.path)
-        self._file = open(self.path, "a", encoding="utf-8", newline="")
+        with writing(self.path):
+            if existing is not None:
+                _drop_partial_last_line(self.path)
+            self._file = open(self.path, "a", encoding="utf-8", newline="")
         if existing is None:
             self._write_line(self.columns)
 
@@ -83,7 +86,8 @@ class HistoryWriter:
         keep = table["step"] <= step
         lines = [self.columns] + [[_format(c, table[c][i]) for c in self.columns] for i in np.flatnonzero(keep)]
         atomic_write_text(self.path, "".join(",".join(fields) + "\n" for fields in lines))
-        self._file = open(self.path, "a", encoding="utf-8", newline="")
+        with writing(self.path):
+            self._file = open(self.path, "a", encoding="utf-8", newline="")
 
     def close(self) -> None:
         self._file.close()
@@ -95,8 +99,9 @@ class HistoryWriter:
         self.close()
 
     def _write_line(self, fields: Sequence[str]) -> None:
-        self._file.write(",".join(fields) + "\n")
-        self._file.flush()
+        with writing(self.path):
+            self._file.write(",".join(fields) + "\n")
+            self._file.flush()
 
 
 def _drop_partial_last_line(path: Path) -> None:

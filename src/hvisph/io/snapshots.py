@@ -28,7 +28,9 @@ The writer opens the file without HDF5 file locking, so a viewer holding it open
 
 A snapshot is complete once its ``complete`` attribute is set, last; readers skip incomplete ones and a new
 writer deletes them. A resumed run calls :meth:`SnapshotWriter.discard_after` with its checkpoint step.
-(HDF5 does not give back the space of deleted groups; ``h5repack`` does.)
+(HDF5 does not give back the space of deleted groups; ``h5repack`` does.) A snapshot that cannot be written
+(disk full, ...) raises :class:`~hvisph.io.runfolder.RunFolderWriteError` naming the file; one its
+filesystem has no room for is refused before HDF5 writes a byte (:func:`~hvisph.io.runfolder.check_free_space`).
 """
 
 from __future__ import annotations
@@ -45,7 +47,8 @@ from numba import njit, prange
 
 import hvisph
 from hvisph.materials.strength import von_mises
-from hvisph.io.runfolder import atomic_write_text
+from hvisph.io.runfolder import (HDF5_DATASET_OVERHEAD, HDF5_FILE_OVERHEAD, atomic_write_text, check_free_space,
+                                 writing)
 from hvisph.sph.state import Particles, spatial_dim
 
 #: state arrays written by default: all a viewer needs (cs, epsdot_p and x0 are left out to save space)
@@ -121,7 +124,8 @@ class SnapshotWriter:
         self.xdmf_path = self.path.with_suffix(".xdmf")
         self.geometry = geometry
         self.fields = tuple(fields)
-        with self._open() as f:
+        check_free_space(self.path, HDF5_FILE_OVERHEAD)
+        with writing(self.path), self._open() as f:
             stored = f.attrs.setdefault("geometry", geometry)
             if stored != geometry:
                 raise ValueError(f"{str(self.path)!r} holds {stored!r} snapshots, the writer was given {geometry!r}")
@@ -142,7 +146,12 @@ class SnapshotWriter:
                 f"particles have {particles.dim} position components, geometry {self.geometry!r} has {dim}"
             )
         n = particles.n
-        with self._open() as f:
+        # the stored arrays, and points, velocity, speed, von_mises and a point list (HDF5 cannot be left to
+        # meet a full disk: check_free_space)
+        stored = sum(getattr(particles, field).nbytes for field in self.fields)
+        check_free_space(self.path, stored + n * (3 * 8 + 3 * 8 + 8 + 8 + 4)
+                         + HDF5_DATASET_OVERHEAD * (len(self.fields) + 6))
+        with writing(self.path), self._open() as f:
             index = 1 + max((int(k[1:]) for k in f if _is_snapshot(k)), default=-1)
             name = _group_name(index)
             g = f.create_group(name)
@@ -164,7 +173,7 @@ class SnapshotWriter:
     def discard_after(self, step: int) -> None:
         """Delete snapshots with ``step`` greater than ``step`` (written after the checkpoint a run resumes
         from), so the resumed run's snapshots follow on in time."""
-        with self._open() as f:
+        with writing(self.path), self._open() as f:
             for g in _complete_groups(f):
                 if g.attrs["step"] > step:
                     del f[g.name]
