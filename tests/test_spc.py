@@ -8,6 +8,9 @@ from typer.testing import CliRunner
 
 from hvisph.cli import app
 from hvisph.config import SPCConfig
+from hvisph.materials.eos import pressure_soundspeed
+from hvisph.materials.layout import MG_C0, MG_S1, RHO0
+from hvisph.materials.library import pack_table
 from hvisph.geometry.shapes import cylinder_mass, equal_mass_cylinder_size, sphere_mass
 from hvisph.scenarios.spc import BUMPER_BODY, PROJECTILE_BODY, WALL_BODY, build_spc
 from hvisph.simulation import run_spc
@@ -67,6 +70,41 @@ def test_debris_cloud_blocker_and_budget(tmp_path):
     in_slab = debris & (z > blocker.z1) & (z < blocker.z2)
     assert in_slab.any() and np.all(final["x"][in_slab, 1] < blocker.r_hole)
     assert json.loads((tmp_path / "spc" / "summary.json").read_text())["steps"] == summary["steps"]
+
+
+def free_surface_velocity(material: str, v: float, steps: int = 20000) -> float:
+    """u_fs of a plate of ``material`` hit by the same material at ``v``: the shocked state (up = v/2 on the
+    linear Hugoniot) released along its isentrope de = p drho / rho^2 to zero pressure, u_fs = up + integral of
+    c drho / rho (docs/physics.md section 7.1), midpoint steps in rho on the library's equation of state."""
+    mp = pack_table([material])[0]
+    rho0, up = mp[RHO0], 0.5 * v
+    us = mp[MG_C0] + mp[MG_S1] * up
+    rho, e, u = rho0 * us / (us - up), 0.5 * up**2, up
+    drho = (rho - 0.5 * rho0) / steps
+    for _ in range(steps):
+        p, c = pressure_soundspeed(rho, e, mp)
+        if p <= 0.0:
+            return u
+        rm, em = rho - 0.5 * drho, e - 0.5 * drho * p / rho**2
+        pm, cm = pressure_soundspeed(rm, em, mp)
+        rho, e, u = rho - drho, e - drho * pm / rm**2, u + drho * cm / rm
+    raise AssertionError("the release did not reach zero pressure")
+
+
+def test_default_run_debris_tip_between_measured_leading_edges_and_the_free_surface_velocity(tmp_path):
+    """The README's default run (0.5 mm) until its debris has crossed the standoff (wall at 16.5 mm: 2.4 us at
+    v). Its tip velocity, fitted over the free flight, must lie between the measured leading edges of Al
+    debris clouds, 0.8-1.0 v (Piekutowski's radiographs of Al spheres on Al bumpers, as the project's issue 20
+    gives them; the primary table is not yet checked), and the
+    free-surface velocity of the shocked bumper on its release isentrope, the fastest that bumper material
+    can leave: 1.033 v here (computed below), plus 5% for a shock smeared over the three particles through
+    the bumper. Measured 1.047 v (docs/validation.md): within the bounds, above the measured leading edges,
+    as the seed paper found of its model (it overestimated tip velocities, by under 5% at zero yaw)."""
+    v = 7.0e3
+    cfg = SPCConfig().with_overrides(**{"resolution_mm": 0.5, "t_end_us": 3.0, "crater_window_us": 1.0,
+                                        "output.out_dir": str(tmp_path / "spc"), "output.figures": False})
+    tip = run_spc(cfg)["tip_velocity_km_s"] * 1e3
+    assert 0.8 * v < tip < 1.05 * free_surface_velocity("al6061-t6", v)
 
 
 @pytest.mark.parametrize("args,field", [

@@ -25,8 +25,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from hvisph.diagnostics.axes import select
 from hvisph.diagnostics.crater import CraterGrowthMonitor, crater_depth, crater_opening, deepest_point
-from hvisph.diagnostics.debris import debris_cloud, tip_velocity
+from hvisph.diagnostics.debris import debris_cloud, tip_position, tip_velocity
 from hvisph.diagnostics.perforation import VERDICTS, rear_wall_state
 from hvisph.io.checkpoint import load_checkpoint, save_checkpoint
 from hvisph.io.history import HistoryWriter
@@ -99,6 +100,7 @@ class CraterRun:
                                 symmetry_planes=scenario.symmetry_planes, far_fields=scenario.far_fields,
                                 rigid_bodies=scenario.rigid_bodies)
         self.projectile_mass = float(scenario.particles.m[scenario.particles.body == scenario.projectile_body].sum())
+        self.h0 = float(np.median(scenario.particles.h))   # the initial smoothing length
         self.debris_times: list[float] = []
         self.debris_tips: list[float] = []
         self.debris = None                            # the last frame's cloud (not checkpointed) ...
@@ -219,27 +221,47 @@ class CraterRun:
             return self.monitor.add(self.solver.time, self.depth_m)
         return False
 
-    def _track_debris(self) -> None:
-        """While the debris cloud's tip is in front of the rear wall: record the tip and the fragments. The
-        tip is the leading edge near the axis; in an oblique run (crater search), whose cloud travels off
-        the axis, the leading edge of the whole cloud, so its velocity is the axial (wall-normal) one."""
+    @property
+    def _tip_near_axis(self) -> float:
+        """Spacings from the axis within which the tip is the leading edge; an oblique run's cloud (crater
+        search) travels off the axis, so there the whole cloud's, whose velocity is the wall-normal one."""
+        return math.inf if self.scenario.crater_search else 2.0
+
+    def _in_flight(self, tip: float) -> bool:
+        """The debris tip is further from the rear wall than the wall's reach: the kernel support 2h of its
+        first particle layer, which lies dx/2 behind its face. Until then nothing has pushed the tip back."""
+        frame = self.scenario.frame
+        return math.isfinite(tip) and frame.depth(tip) < -(2.0 * self.h0 - 0.5 * frame.dx)
+
+    def _sample_tip(self) -> None:
+        """At each history row while the debris flies: record the tip (for the tip velocity's fit)."""
         sc = self.scenario
         if not sc.debris_bodies:
             return
-        frame = sc.frame
-        cloud = debris_cloud(self.solver.state, list(sc.debris_bodies), [sc.projectile_body], frame,
-                             projectile_mass=self.projectile_mass, melt_temperature=self.solver.table[:, T_MELT],
-                             tip_near_axis=math.inf if sc.crater_search else 2.0)
-        tip = cloud.tip_position_m
-        if not math.isfinite(tip) or frame.depth(tip) > -frame.dx:   # reached the rear wall
+        state = self.solver.state
+        debris = select(state, list(sc.debris_bodies))
+        tip = tip_position(state.x[debris], state.m[debris], sc.frame, near_axis=self._tip_near_axis)
+        if self._in_flight(tip):
+            self.debris_times.append(self.solver.time)
+            self.debris_tips.append(tip)
+
+    def _track_debris(self) -> None:
+        """At each output while the debris flies: measure its fragments (the last such frame's go into the
+        summary)."""
+        sc = self.scenario
+        if not sc.debris_bodies:
             return
-        self.debris_times.append(self.solver.time)
-        self.debris_tips.append(tip)
+        cloud = debris_cloud(self.solver.state, list(sc.debris_bodies), [sc.projectile_body], sc.frame,
+                             projectile_mass=self.projectile_mass, melt_temperature=self.solver.table[:, T_MELT],
+                             tip_near_axis=self._tip_near_axis)
+        if not self._in_flight(cloud.tip_position_m):
+            return
         self.debris = cloud
         self.debris_fraction = float(cloud.largest_projectile_fraction)
         self.debris_core = bool(cloud.unfragmented_core)
 
     def _history_row(self) -> None:
+        self._sample_tip()
         s = self.solver
         b = s.budget
         self.history.append(time_s=s.time, step=s.step_count, dt_s=s.dt, kinetic_j=b.kinetic,
@@ -358,8 +380,9 @@ class CraterRun:
                 "blocker_energy_j": sum(b.tally.energy for b in bodies)}
 
     def _debris_summary(self) -> dict:
-        """Tip velocity (linear fit of the tip position over the frames before it reached the rear wall),
-        largest projectile fragment's mass fraction and the unfragmented-core flag (last such frame)."""
+        """Tip velocity (linear fit of the tip position over the history rows from when it left the bumper
+        until it came within the rear wall's reach), largest projectile fragment's mass fraction and the
+        unfragmented-core flag (last output frame before that)."""
         if not self.scenario.debris_bodies:
             return {}
         out = {"tip_velocity_km_s": float("nan"), "largest_fragment_fraction": float("nan"),
