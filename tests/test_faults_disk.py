@@ -17,29 +17,12 @@ import pytest
 from typer.testing import CliRunner
 
 import hvisph.io.checkpoint
+from fault_setups import coarse_direct_toml
 from hvisph.cli import app
 from hvisph.io.runfolder import LOCK_FILE
 from hvisph.io.snapshots import list_snapshots
 
-#: a direct impact on a coarse lattice (d/dx = 6) with a checkpoint every 10 steps: about 70 steps, a second
-COARSE_DIRECT = """\
-resolution_mm = 1.0
-t_end_us = 1.0
-crater_window_us = 0.5
-target_depth_mm = 8.0
-target_radius_mm = 8.0
-
-[projectile]
-shape = "sphere"
-
-[numerics]
-threads = 1
-checkpoint_every_steps = 10
-
-[output]
-snapshot_every_us = 0.25
-figures = false
-"""
+COARSE_DIRECT = coarse_direct_toml(1.0, checkpoint_every_steps=10)
 
 #: summary fields that measure the computer, not the run; ``resumed`` says which of the two runs resumed
 NOT_COMPARED = ("wall_s", "particle_steps_per_s", "resumed")

@@ -9,33 +9,16 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from typer.testing import CliRunner
 
-import hvisph.simulation  # noqa: F401  (imported here so that the timed refusal below times no import)
+import hvisph.scenarios.direct
+from fault_setups import coarse_direct_toml
 from hvisph.cli import app
 from hvisph.io.runfolder import RunFolder
 
-#: a direct impact on a coarse lattice (d/dx = 6): a second or two per run, physics not resolved
-COARSE_DIRECT = """\
-resolution_mm = 1.0
-t_end_us = 0.6
-crater_window_us = 0.5
-target_depth_mm = 8.0
-target_radius_mm = 8.0
-
-[projectile]
-shape = "sphere"
-
-[numerics]
-threads = 1
-
-[output]
-snapshot_every_us = 0.25
-figures = false
-"""
+COARSE_DIRECT = coarse_direct_toml(0.6)
 
 #: a process that takes the run folder's lock (as a run command does), says so and waits to be killed
 HOLDER = """
@@ -71,19 +54,23 @@ def run_direct_cli(tmp_path, run_dir, *extra):
     return CliRunner().invoke(app, ["direct", "--config", str(config), "--out", str(run_dir), "--json", *extra])
 
 
-def test_second_command_is_refused_at_once_and_runs_once_the_holder_is_killed(tmp_path, holder):
-    """While another process holds the folder, ``hvisph direct --overwrite`` into it exits with code 1 in
-    well under a second, naming the folder and the holder's pid, and neither deletes nor writes a file.
+def test_second_command_is_refused_at_once_and_runs_once_the_holder_is_killed(tmp_path, holder, monkeypatch):
+    """While another process holds the folder, ``hvisph direct --overwrite`` into it exits with code 1 before
+    any model is built, naming the folder and the holder's pid, and neither deletes nor writes a file.
     After the holder is killed with SIGKILL (no chance to clean up) the same command runs."""
     proc, run_dir = holder
     before = {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()}
 
-    start = time.monotonic()
+    build = hvisph.scenarios.direct.build_direct
+
+    def no_model(cfg):
+        raise AssertionError("a model was built for a refused run")
+
+    monkeypatch.setattr(hvisph.scenarios.direct, "build_direct", no_model)
     res = run_direct_cli(tmp_path, run_dir, "--overwrite")
-    elapsed = time.monotonic() - start
+    monkeypatch.setattr(hvisph.scenarios.direct, "build_direct", build)
 
     assert res.exit_code == 1 and isinstance(res.exception, SystemExit), res.output
-    assert elapsed < 1.0, f"the refusal took {elapsed:.2f} s"
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.output, res.output
     assert str(run_dir) in lines[0] and f"pid {proc.pid}" in lines[0] and "in use" in lines[0], lines[0]
