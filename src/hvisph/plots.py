@@ -86,12 +86,11 @@ _OTHER_BODIES = "0.75"   # grey of the particles that are not the crater's targe
 _BLOCKER_STYLE = dict(facecolor="0.55", edgecolor="black", hatch="///", linewidth=0.8)
 BLOCKER_LABEL = "blocker"
 
-#: role of each body id, per kind of run (the ids the scenario builders assign, module docstring)
-BODY_ROLES = {
-    "direct": {PROJECTILE_BODY: "projectile", TARGET_BODY: "target"},
-    "spc": {PROJECTILE_BODY: "projectile", BUMPER_BODY: "bumper", WALL_BODY: "rear wall"},
-    "whipple": {PROJECTILE_BODY: "projectile", BUMPER_BODY: "bumper", WALL_BODY: "rear wall"},
-}
+#: role of each body id, per kind of run (the ids the scenario builders assign, module docstring); the SPC and
+#: Whipple runs share their builder's parts (:mod:`hvisph.scenarios.parts`)
+_SHIELD_ROLES = {PROJECTILE_BODY: "projectile", BUMPER_BODY: "bumper", WALL_BODY: "rear wall"}
+BODY_ROLES = {"direct": {PROJECTILE_BODY: "projectile", TARGET_BODY: "target"},
+              "spc": _SHIELD_ROLES, "whipple": _SHIELD_ROLES}
 
 
 # ---------------------------------------------------------------------------------------------- basics

@@ -103,8 +103,7 @@ class CraterRun:
         self.h0 = float(np.median(scenario.particles.h))   # the initial smoothing length
         self.debris_times: list[float] = []
         self.debris_tips: list[float] = []
-        self.debris = None                            # the last frame's cloud (not checkpointed) ...
-        self.debris_fraction = math.nan               # ... and what the summary takes from it (checkpointed)
+        self.debris_fraction = math.nan               # the last in-flight frame's fragment measures
         self.debris_core: bool | None = None
         self.monitor = CraterGrowthMonitor(control.crater_tolerance_m, control.crater_window_s, settle=self.SETTLE)
         self.depth_m = 0.0
@@ -233,30 +232,30 @@ class CraterRun:
         frame = self.scenario.frame
         return math.isfinite(tip) and frame.depth(tip) < -(2.0 * self.h0 - 0.5 * frame.dx)
 
+    def _debris_tip(self) -> float:
+        """The debris tip's axial position (:func:`~hvisph.diagnostics.debris.tip_position`)."""
+        state = self.solver.state
+        debris = select(state, list(self.scenario.debris_bodies))
+        return tip_position(state.x[debris], state.m[debris], self.scenario.frame, near_axis=self._tip_near_axis)
+
     def _sample_tip(self) -> None:
         """At each history row while the debris flies: record the tip (for the tip velocity's fit)."""
-        sc = self.scenario
-        if not sc.debris_bodies:
+        if not self.scenario.debris_bodies:
             return
-        state = self.solver.state
-        debris = select(state, list(sc.debris_bodies))
-        tip = tip_position(state.x[debris], state.m[debris], sc.frame, near_axis=self._tip_near_axis)
+        tip = self._debris_tip()
         if self._in_flight(tip):
             self.debris_times.append(self.solver.time)
             self.debris_tips.append(tip)
 
     def _track_debris(self) -> None:
         """At each output while the debris flies: measure its fragments (the last such frame's go into the
-        summary)."""
+        summary); once it has landed, nothing (the fragment search is the costly part)."""
         sc = self.scenario
-        if not sc.debris_bodies:
+        if not sc.debris_bodies or not self._in_flight(self._debris_tip()):
             return
         cloud = debris_cloud(self.solver.state, list(sc.debris_bodies), [sc.projectile_body], sc.frame,
                              projectile_mass=self.projectile_mass, melt_temperature=self.solver.table[:, T_MELT],
                              tip_near_axis=self._tip_near_axis)
-        if not self._in_flight(cloud.tip_position_m):
-            return
-        self.debris = cloud
         self.debris_fraction = float(cloud.largest_projectile_fraction)
         self.debris_core = bool(cloud.unfragmented_core)
 
