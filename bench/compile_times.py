@@ -7,7 +7,13 @@ README's first command (``hvisph spc --resolution-mm 0.5``) in-process with a li
 that calls another inlined or jitted one counts it again, so the column sums to more than the total).
 Run it on a cold cache, which it makes by compiling into a temporary copy of ``src/``:
 
-    python bench/compile_times.py [--top 25]
+    python bench/compile_times.py [--top 25]            (the run compiles alone: no helper)
+    python bench/compile_times.py --warmup              (as a user's first run: with the compile helper)
+    python bench/compile_times.py --record              (writes the helper's manifest, src/hvisph/data/)
+
+``--warmup`` times the first run as the console script makes it, with the helper of
+:mod:`hvisph.kernel_warmup` compiling the manifest from its far end on the other core. ``--record``
+rewrites that manifest from this run's compilations; rerun it when a kernel or its argument types change.
 """
 
 from __future__ import annotations
@@ -25,9 +31,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def measure(top: int) -> None:
+def measure(top: int, record: bool) -> None:
     """The timed run (in a process whose hvisph is a cache-free copy of src/)."""
     from numba.core import event
+
+    from hvisph import kernel_warmup
 
     class Recorder(event.Listener):
         def __init__(self):
@@ -49,12 +57,21 @@ def measure(top: int) -> None:
     event.register("numba:compile", recorder)
     start = time.perf_counter()
     from hvisph.cli import main
-    with tempfile.TemporaryDirectory() as out:
-        sys.argv = ["hvisph", "spc", "--resolution-mm", "0.5", "--out", out, "--overwrite"]
-        try:
-            main()
-        except SystemExit:
-            pass
+
+    def run():
+        with tempfile.TemporaryDirectory() as out:
+            sys.argv = ["hvisph", "spc", "--resolution-mm", "0.5", "--out", out, "--overwrite"]
+            try:
+                main()
+            except SystemExit:
+                pass
+
+    if record:
+        entries = kernel_warmup.record(run)
+        kernel_warmup.save(entries, ROOT / "src" / "hvisph" / "data" / kernel_warmup.MANIFEST.name)
+        print(f"manifest: {len(entries)} kernel signatures")
+    else:
+        run()
     print(f"wall {time.perf_counter() - start:.1f} s (import, build, compile and run)")
     for name, s in sorted(recorder.seconds.items(), key=lambda kv: -kv[1])[:top]:
         print(f"{s:7.2f} s  {name}")
@@ -63,16 +80,21 @@ def measure(top: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--top", type=int, default=25)
+    ap.add_argument("--warmup", action="store_true", help="with the compile helper, as the console script")
+    ap.add_argument("--record", action="store_true", help="rewrite the compile helper's manifest")
     ap.add_argument("--in-copy", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.in_copy:
-        measure(args.top)
+        measure(args.top, args.record)
         return
     with tempfile.TemporaryDirectory(prefix="hvisph-compile-") as tmp:
         src = Path(tmp) / "src"
         shutil.copytree(ROOT / "src", src, ignore=shutil.ignore_patterns("__pycache__"))
         env = dict(os.environ, PYTHONPATH=str(src))
-        subprocess.run([sys.executable, __file__, "--in-copy", "--top", str(args.top)], env=env, check=True)
+        if not args.warmup:
+            env["HVISPH_NO_WARMUP"] = "1"
+        command = [sys.executable, __file__, "--in-copy", "--top", str(args.top)] + ["--record"] * args.record
+        subprocess.run(command, env=env, check=True)
 
 
 if __name__ == "__main__":

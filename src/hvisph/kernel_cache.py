@@ -52,6 +52,15 @@ def clear(package: Path) -> int:
     return removed
 
 
+def is_cold(package: Path | None = None) -> bool:
+    """Whether the package folder can be written and holds no cached kernel index (a fresh clone, or
+    the sources just changed): the next run compiles every kernel it calls."""
+    package = Path(__file__).resolve().parent if package is None else package
+    if not os.access(package, os.W_OK):
+        return False
+    return not any(any(cache_dir.glob("*.nbi")) for cache_dir in package.rglob("__pycache__"))
+
+
 def ensure_fresh(package: Path | None = None) -> bool:
     """Clear the cached kernels when the package's sources changed since the stamp was written; returns
     whether it cleared. Does nothing where the package folder cannot be written."""

@@ -7,8 +7,11 @@ only assembles them, so adding a command never touches another command's file.
 from __future__ import annotations
 
 import importlib
+import sys
 
 import typer
+
+from hvisph import kernel_warmup
 
 app = typer.Typer(
     name="hvisph",
@@ -31,6 +34,13 @@ for _name in COMMAND_MODULES:
     importlib.import_module(f"hvisph.cli.{_name}").register(app)
 
 
+#: the commands that run a simulation: on a cold kernel cache they start the compile helper
+#: (:mod:`hvisph.kernel_warmup`)
+RUN_COMMANDS = ("spc", "direct", "whipple")
+
+
 def main() -> None:
     """Console-script entry point."""
+    if sys.argv[1:2] and sys.argv[1] in RUN_COMMANDS:
+        kernel_warmup.start_if_cold()
     app()
