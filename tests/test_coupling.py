@@ -109,6 +109,35 @@ def test_axial_momentum_is_exact_across_the_joint():
     assert solver.energy_error < 5e-3
 
 
+def test_the_pair_loop_leaves_out_the_boundary_particles_pairs_among_themselves():
+    """The solver gives the far field's sources one group, and the pair loop skips the pairs within it:
+    the rates on the boundary particles are then the full pair sums less those of a pass over the
+    boundary particles alone (what the elements carry), to round-off, and the particles' are unchanged
+    to the bit."""
+    solver = column(40, True, 25 * DX, width=2.0, fe_radius=60)
+    solver.initialise()
+    for _ in range(5):
+        solver.step()
+    s, far = solver.state, solver.packages[0]
+    boundary = far.pair_sources()
+    particles = solver.sources(s.x, s.v, s.m, s.rho, s.p, s.e, s.S, s.h, s.cs, s.body, np.ones(s.n))
+    both = {k: np.concatenate([particles[k], boundary[k]]) for k in particles}
+    n, nb = s.n, boundary["m"].size
+    pair_pass = solver._pairs
+
+    def rates(src, n_eval):
+        out = pair_pass(src, n_eval)
+        return out["acc"].copy(), out["dedt"].copy()
+
+    acc_all, dedt_all = rates(both, n + nb)
+    acc_own, dedt_own = rates(boundary, nb)
+    acc, dedt = rates(dict(both, group=np.concatenate([np.zeros(n), np.ones(nb)])), n + nb)
+    assert np.array_equal(acc[:n], acc_all[:n]) and np.array_equal(dedt[:n], dedt_all[:n])
+    assert np.abs(acc_own).max() > 0.1 * np.abs(acc_all[n:]).max()      # the own pairs are not negligible
+    np.testing.assert_allclose(acc[n:], acc_all[n:] - acc_own, rtol=0, atol=1e-12 * np.abs(acc_all).max())
+    np.testing.assert_allclose(dedt[n:], dedt_all[n:] - dedt_own, rtol=0, atol=1e-12 * np.abs(dedt_all).max())
+
+
 if __name__ == "__main__":
     # the study behind JOINT_REFLECTION_BOUND: pulse widths 2-8 dx, sensor moved by +-1 dx
     for end, width, z_s_dx in (("free", 4.0, 40.5), ("joint", 4.0, 40.5), ("joint", 8.0, 40.5),

@@ -16,7 +16,8 @@ to the interface node nearest to that node: the pair reactions are the traction 
 across the joint, and the FE model takes a traction on its boundary nodes (how much of an elastic pulse
 the joint reflects, and what the alternatives reflected: docs/validation.md, "SPH-FE joint"). Momentum
 is exact across the joint. Pairs of two boundary particles are left out
-(the elements already carry that stress): their pair sums are evaluated separately and subtracted.
+(the elements already carry that stress): the solver skips them in its pair loop (the far field's
+sources are one group, :mod:`hvisph.sph.pairs`).
 
 Energy: each pair splits its work into the halves that go to the internal energy of either partner;
 the boundary particles' half (their de/dt times their mass, boundary-boundary pairs excluded) plus the
@@ -81,7 +82,6 @@ class FarField(Package):
         self.boundary = np.zeros(0, dtype=np.int64)
         self.acc = np.zeros_like(self.state.v)     # nodal acceleration of the last evaluation
         self.v_sums = self.state.v                 # node velocities the SPH sums see (module docstring)
-        self._own_pairs = None
         levels = self.numerics.subcycle_levels
         self.levels = (ElementLevels(self.mesh, self.state, self.table, self.numerics, levels) if levels
                        else None)
@@ -89,10 +89,6 @@ class FarField(Package):
         self._force_next = None                    # level 0's force after the kick, where levels changed
 
     # ------------------------------------------------------------------ the package calls of the solver
-    def attach(self, solver) -> None:
-        """The pair pass of the boundary particles among themselves, with the solver's settings."""
-        self._own_pairs = solver.pair_pass()
-
     def start(self, solver) -> None:
         """Boundary particles: the elements within the particles' largest support of the core."""
         st = solver.state
@@ -113,13 +109,10 @@ class FarField(Package):
         return self._sources
 
     def take_pair_rates(self, acc: np.ndarray, dedt: np.ndarray) -> None:
-        """The pair forces on the boundary particles, less their pairs among themselves (the elements
-        carry those), to the interface nodes (:meth:`take_sph_force`)."""
+        """The pair forces on the boundary particles (their pairs among themselves left out: the elements
+        carry those) to the interface nodes (:meth:`take_sph_force`)."""
         f = self._sources
-        own = self._own_pairs(f, f["m"].size)
-        dim = self.mesh.dim
-        self.take_sph_force((f["m"][:, None] * (acc - own["acc"]))[:, :dim],
-                            float(np.sum(f["m"] * (dedt - own["dedt"]))))
+        self.take_sph_force((f["m"][:, None] * acc)[:, :self.mesh.dim], float(np.sum(f["m"] * dedt)))
 
     def select_boundary(self, core_x: np.ndarray, support: float) -> None:
         """Elements whose centre lies within ``support`` of any SPH particle of the core (``core_x``

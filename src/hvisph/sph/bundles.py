@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-#: the raw per-source state that the pair pass gathers into its image rows (:mod:`hvisph.sph.pairs`)
-Sources = namedtuple("Sources", "x v m rho p e S h cs body balsara")
+#: the raw per-source state that the pair pass gathers into its image rows (:mod:`hvisph.sph.pairs`);
+#: ``group``: 0 for the particles, a package's number (> 0) for its sources (their pairs are left out)
+Sources = namedtuple("Sources", "x v m rho p e S h cs body balsara group")
 #: a :class:`hvisph.sph.neighbors.CellGrid`'s sorted images as the pair loop reads them (its attributes)
 GridView = namedtuple("GridView", "real_pos item_src start ukeys dims origin cell h_max")
 #: the pair loop's switches and coefficients: kernel id, r-z weights, viscosity alpha and beta, artificial

@@ -10,15 +10,16 @@ part of the model sees the same time levels; one step of size dt calls, in this 
                                   particle whose ``active`` flag it clears leaves the state
     pair_sources()                sources the package adds to the SPH pair sums at the new positions
                                   (FE boundary particles), or None
-    take_pair_rates(acc, dedt)    the pair sums' acceleration and de/dt on those sources
+    take_pair_rates(acc, dedt)    the pair sums' acceleration and de/dt on those sources, from their
+                                  pairs with the particles and other packages' sources (a package's
+                                  own sources among themselves are its own business and left out)
     add_rates(particles, acc, dedt)   terms on the particles' rates after the SPH core's (a body force)
     evaluate()                    the package's own rates at the new positions
     kick(dt/2)                    second half kick
 
 and around the steps
 
-    attach(solver)                once, when the solver is built (a package that needs a pair pass of
-                                  the solver's settings asks :meth:`SPHSolver.pair_pass` here)
+    attach(solver)                once, when the solver is built
     start(solver)                 once, before the first rate evaluation of a new run (not on resume)
     time_step()                   the package's vote for the next step (s); the solver takes the smallest
     align_step(dt)                the step the package takes instead of the chosen dt (<= dt), for a

@@ -68,6 +68,10 @@ that overlap the box of half-width h_i + h_max around it (a neighbour is nearer 
 h_j), not a fixed stencil of the largest support: where a few particles have grown to h_max (the
 expanding debris) the rest scan less, and since the cells and rows are visited in the same order and the
 box holds every neighbour, the sums are the same to the bit.
+Packages' sources (FE boundary particles, :mod:`hvisph.coupling`) carry their package's group number
+(> 0, the particles 0): a pair of two sources of one group is skipped, since the package carries that
+interaction itself (the elements' own stress), so a source's sums hold its pairs with the particles and
+with other groups only.
 Stress components: S00, S11, S22, S01, S02, S12.
 """
 
@@ -86,10 +90,10 @@ from hvisph.sph.rates import tensile_stress_2d, tensile_stress_3d
 
 # columns of the per-image record array filled by gather_sources (2D columns first, then the 3D-only ones)
 (R_X0, R_X1, R_V0, R_V1, R_H, R_W, R_VW, R_RHOAV, R_CS, R_BAL, R_PC, R_BODY,
- R_S00, R_S11, R_S01, R_A00, R_A11, R_A01, R_AREA, R_E, R_P, R_RHO, R_SIG1) = range(23)
-REC_WIDTH_2D = 23
-R_X2, R_V2, R_S22, R_S02, R_S12, R_A22, R_A02, R_A12 = range(23, 31)
-REC_WIDTH_3D = 31
+ R_S00, R_S11, R_S01, R_A00, R_A11, R_A01, R_AREA, R_E, R_P, R_RHO, R_SIG1, R_GROUP) = range(24)
+REC_WIDTH_2D = 24
+R_X2, R_V2, R_S22, R_S02, R_S12, R_A22, R_A02, R_A12 = range(24, 32)
+REC_WIDTH_3D = 32
 
 
 
@@ -174,6 +178,7 @@ def _compiled_for(dim):
         cs = src.cs
         body = src.body
         balsara = src.balsara
+        group = src.group
         axisymmetric = terms.axisymmetric
         kernel = terms.kernel
         eps_as = terms.eps_as
@@ -200,6 +205,7 @@ def _compiled_for(dim):
             rec[k, R_BAL] = balsara[i]
             rec[k, R_PC] = (-max(p[i], 0.0) / r2) / circ
             rec[k, R_BODY] = body[i]
+            rec[k, R_GROUP] = group[i]
             rec[k, R_E] = e[i]
             rec[k, R_P] = p[i]
             rec[k, R_RHO] = rho[i]
@@ -287,6 +293,7 @@ def _compiled_for(dim):
             bali = rec[k, R_BAL]
             pci = rec[k, R_PC]
             bodyi = rec[k, R_BODY]
+            groupi = rec[k, R_GROUP]
             s00i = rec[k, R_S00]
             s11i = rec[k, R_S11]
             s01i = rec[k, R_S01]
@@ -319,6 +326,8 @@ def _compiled_for(dim):
                     first = first_in_cell(start, ukeys, row + x0lo)
                     last = first_in_cell(start, ukeys, row + x0hi + 1)
                     for kj in range(first, last):
+                        if groupi > 0.0 and rec[kj, R_GROUP] == groupi:
+                            continue              # two sources of one package: the package's own pair
                         hij = 0.5 * (hi + rec[kj, R_H])
                         r0 = xi0 - rec[kj, R_X0]
                         r1 = xi1 - rec[kj, R_X1]
@@ -514,8 +523,9 @@ class PairPass:
     def __call__(self, src: dict, n_eval: int, out: dict | None = None) -> dict:
         """Pair sums of the first ``n_eval`` sources of ``src`` over all of them (and their images).
 
-        ``src`` maps "x", "v" ((n, >= dim)), "m", "rho", "p", "e", "h", "cs", "body", "balsara" ((n,)) and
-        "S" ((n, 6)) to the raw source state (ring masses in r-z). Returns (or fills ``out`` with) the
+        ``src`` maps "x", "v" ((n, >= dim)), "m", "rho", "p", "e", "h", "cs", "body", "balsara", "group"
+        ((n,)) and "S" ((n, 6)) to the raw source state (ring masses in r-z; "group" may be left out:
+        0 for every source, module docstring). Returns (or fills ``out`` with) the
         (n_eval, ...) arrays "acc" (3), "lvol" (9), "mcorr" (9, zero unless ``normalise``), "gvol" (3),
         "dedt", "mumax", "xdiv", "neighbours", "sigma1" of :func:`pair_sums_sorted`; without ``out`` they are work arrays overwritten by
         the next call. ``self.grid.order()`` is then a cell-ordering permutation of the sources.
@@ -523,6 +533,10 @@ class PairPass:
         grid = self.grid.build(src["x"], src["h"], n_eval)
         buf = self._buf
         rec = buf.get("rec", (grid.item_src.shape[0], REC_WIDTH_2D if self.dim == 2 else REC_WIDTH_3D))
+        if "group" not in src:
+            group = buf.get("group", src["m"].size)
+            group[:] = 0.0
+            src = dict(src, group=group)
         gather_sources(self.dim, grid.item_src, grid.item_img, grid.signs,
                        Sources(*(src[name] for name in Sources._fields)), self.terms, rec)
         if out is None:

@@ -237,11 +237,10 @@ class SPHSolver:
         self.xdiv = np.zeros(n)
         self.spall_sigma = np.zeros(n)
         num = self.num
-        self._pair_args = (self.planes, self.dim, self.axisymmetric, self.kernel, num.av_alpha, num.av_beta,
-                           num.artificial_stress, num.artificial_stress_n, num.h_factor,
-                           num.normalized_gradient, num.contact_between_bodies, num.artificial_conductivity,
-                           num.nonlocal_spall)
-        self._pairs = self.pair_pass()
+        self._pairs = PairPass(self.planes, self.dim, self.axisymmetric, self.kernel, num.av_alpha, num.av_beta,
+                               num.artificial_stress, num.artificial_stress_n, num.h_factor,
+                               num.normalized_gradient, num.contact_between_bodies,
+                               num.artificial_conductivity, num.nonlocal_spall)
         self._rate_terms = RateTerms(self.dim, self.axisymmetric, self.kernel, num.normalized_gradient,
                                      num.variable_h, num.av_alpha, num.av_beta, num.cfl)
         self._buf = Buffers()
@@ -250,11 +249,6 @@ class SPHSolver:
         self.budget = Budget()
         for package in self.packages:
             package.attach(self)
-
-    def pair_pass(self) -> PairPass:
-        """A pair pass with this solver's geometry, kernel and numerics (packages that evaluate pair sums
-        of their own sources ask for one in :meth:`Package.attach`)."""
-        return PairPass(*self._pair_args)
 
     # ------------------------------------------------------------------ rates
     @staticmethod
@@ -292,6 +286,9 @@ class SPHSolver:
         else:
             n_eval = n + sum(f["m"].size for _, f in extra)
             src = {k: np.concatenate([src[k]] + [f[k] for _, f in extra]) for k in src}
+            # each package's sources form a group (> 0): their pairs among themselves are the package's
+            src["group"] = np.concatenate([np.zeros(n)] + [np.full(f["m"].size, float(g))
+                                                           for g, (_, f) in enumerate(extra, start=1)])
             out = self._pairs(src, n_eval)
             start = n
             for package, f in extra:
