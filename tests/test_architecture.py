@@ -8,7 +8,7 @@ import hvisph
 
 #: room -> floor, as drawn in docs/architecture.md ("__init__" is the package root)
 FLOORS = {
-    "materials": 0, "shielding": 0, "kernel_cache": 0, "__init__": 1,
+    "materials": 0, "shielding": 0, "kernel_cache": 0, "threads": 0, "__init__": 1,
     "sph": 1, "fem": 1,   # the root: the version, and the kernel-cache guard it runs on import
     "geometry": 2, "rigid": 2, "coupling": 2, "io": 2, "kernel_warmup": 2,
     "config": 3, "diagnostics": 3,

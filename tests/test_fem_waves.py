@@ -196,3 +196,25 @@ def test_dashpot_coefficients_match_impedance():
     assert d3.coeff[:, 1, 1].sum() == pytest.approx(RHO0 * C_S * 6e-6, rel=1e-12)
     with pytest.raises(ValueError, match="not a face set"):
         build_dashpots(mesh3, TABLE, ("outer",))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_implicit_dashpot_kick_solves_each_nodes_system(dim):
+    """(m I + dt/2 C) v_new = m v at every dashpot node, against LAPACK (numpy.linalg.solve), with the
+    absorbed work dt/2 v_new . C v_new; nodes without a dashpot keep their velocity."""
+    from hvisph.fem.nonreflecting import Dashpots, implicit_dashpot_kick
+
+    rng = np.random.default_rng(dim)
+    nodes = np.array([1, 4, 5, 9])
+    a = rng.normal(size=(nodes.size, dim, dim))
+    coeff = a @ a.transpose(0, 2, 1) * 50.0           # symmetric positive definite, dt C ~ m
+    mass = rng.uniform(0.5, 2.0, 12)
+    v = rng.normal(size=(12, dim))
+    half_dt = 0.01
+    expected = v.copy()
+    lhs = mass[nodes, None, None] * np.eye(dim) + half_dt * coeff
+    expected[nodes] = np.linalg.solve(lhs, (mass[nodes, None] * v[nodes])[..., None])[..., 0]
+    work = implicit_dashpot_kick(Dashpots(nodes=nodes, coeff=coeff), mass, v, half_dt)
+    np.testing.assert_allclose(v, expected, rtol=1e-12, atol=1e-15)
+    assert work == pytest.approx(half_dt * np.einsum("ni,nij,nj->", expected[nodes], coeff, expected[nodes]),
+                                 rel=1e-12)

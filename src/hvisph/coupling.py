@@ -38,19 +38,43 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from hvisph.fem.constitutive import is_eroded
 from hvisph.fem.integrate import (
     FENumerics, element_update, initialise_state, natural_constraints,
 )
 from hvisph.fem.mesh_state import FEMesh, FEState
-from hvisph.fem.nonreflecting import Dashpots, build_dashpots
+from hvisph.fem.nonreflecting import Dashpots, build_dashpots, implicit_dashpot_kick
 from hvisph.fem.subcycling import ElementLevels
 from hvisph.materials.layout import RHO0
 from hvisph.sph.package import EnergyShare, Package
 
 #: the far field's scalars in a checkpoint, in this order
 _SCALARS = ("absorbed_energy", "joint_energy", "joint_power")
+
+
+@njit(cache=True)
+def _scatter_reactions(force, live, nodes, targets, v, sph_force):
+    """The reactions of :meth:`FarField.take_sph_force`: ``sph_force`` (nn, dim) set to the shares
+    force[b] / nen of the live boundary particles b = live[k] on the interface nodes targets[b, a]
+    nearest to their nodes nodes[b, a]; returns the work rate of the shares at the boundary particles'
+    nodes less that at the interface nodes, sum_(k, a) (force[k] / nen) . (v[nodes[b, a]] - v[targets[b, a]])
+    (the first sum is the forces' work at the particles' velocity, the mean of their nodes')."""
+    nen = nodes.shape[1]
+    dim = sph_force.shape[1]
+    sph_force[:] = 0.0
+    power = 0.0
+    for k in range(live.shape[0]):
+        b = live[k]
+        for a in range(nen):
+            node = nodes[b, a]
+            target = targets[b, a]
+            for d in range(dim):
+                share = force[k, d] / nen
+                sph_force[target, d] += share
+                power += share * (v[node, d] - v[target, d])
+    return power
 
 
 @dataclass
@@ -140,14 +164,9 @@ class FarField(Package):
         the last :meth:`pair_sources` call, and the joint's power: ``heating`` (their share of the
         pair work, sum m de/dt) plus the work the forces would do at the particles' velocities minus the
         work they do at the interface nodes' (module docstring)."""
-        nodes, targets = self._boundary_nodes[self._live], self._reaction_nodes[self._live].ravel()
-        nen = nodes.shape[1]
-        shares = np.repeat(force / nen, nen, axis=0)
-        self.sph_force[:] = 0.0
-        np.add.at(self.sph_force, targets, shares)
-        v = self._v_nodes
-        v_particles = v[nodes].mean(axis=1)
-        self.joint_power = heating + float(np.sum(force * v_particles) - np.sum(shares * v[targets]))
+        self.joint_power = heating + _scatter_reactions(np.ascontiguousarray(force), self._live,
+                                                        self._boundary_nodes, self._reaction_nodes,
+                                                        self._v_nodes, self.sph_force)
 
     def evaluate(self) -> None:
         """Nodal acceleration of the element and SPH forces (the dashpots act in :meth:`kick`)."""
@@ -172,12 +191,7 @@ class FarField(Package):
             st.v += self._impulse / st.mass[:, None]
             self._impulse = None
         if self.dashpots is not None:
-            nodes, coeff = self.dashpots.nodes, self.dashpots.coeff
-            mass = st.mass[nodes]
-            lhs = coeff * half_dt + mass[:, None, None] * np.eye(self.mesh.dim)
-            v_new = np.linalg.solve(lhs, (mass[:, None] * st.v[nodes])[..., None])[..., 0]
-            self.absorbed_energy += half_dt * float(np.einsum("ni,nij,nj->", v_new, coeff, v_new))
-            st.v[nodes] = v_new
+            self.absorbed_energy += implicit_dashpot_kick(self.dashpots, st.mass, st.v, half_dt)
         st.v[self.fixed] = 0.0
         self.joint_energy += half_dt * self.joint_power
         self.v_sums = st.v

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import hvisph.threads as threads
 from hvisph.fem import elements_hex, elements_rz
 from hvisph.fem.element_loops import UpdateTerms, element_fields, element_loops
 from hvisph.fem.mesh_state import FEMesh, FEState, gather_nodal
@@ -134,8 +135,9 @@ def update_elements(mesh: FEMesh, state: FEState, table: np.ndarray, x_old: np.n
     on inversion)."""
     update = _KERNELS[mesh.geometry].update
     st = state
-    update(x_old, x_new, v, mesh.elements, which, mesh.elem_mat, table, element_fields(st), dt,
-           UpdateTerms(numerics.hourglass_kappa, numerics.viscosity_quadratic, numerics.viscosity_linear))
+    threads.call(update, which.shape[0], threads.ELEMENT_SERIAL_BELOW,
+                 x_old, x_new, v, mesh.elements, which, mesh.elem_mat, table, element_fields(st), dt,
+                 UpdateTerms(numerics.hourglass_kappa, numerics.viscosity_quadratic, numerics.viscosity_linear))
     vol, e = st.vol[which], st.e[which]
     if not np.all(vol > 0.0) or not np.all(np.isfinite(e)):
         bad = int(which[np.argmin(np.where(np.isfinite(vol), vol, -np.inf))])

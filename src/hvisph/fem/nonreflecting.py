@@ -122,3 +122,47 @@ def add_dashpot_forces(dashpots: Dashpots, v: np.ndarray, force: np.ndarray) -> 
     power = np.empty(dashpots.nodes.shape[0])
     _dashpot_kernel(v, dashpots.nodes, dashpots.coeff, force, power)
     return float(power.sum())
+
+
+@njit(cache=True)
+def _implicit_kick_kernel(v, mass, nodes, coeff, half_dt):
+    """Per dashpot node: v <- (m I + half_dt C)^-1 m v (2x2 or 3x3, by cofactors); returns sum v.C v."""
+    dim = v.shape[1]
+    work = 0.0
+    for k in range(nodes.shape[0]):
+        n = nodes[k]
+        m = mass[n]
+        c = coeff[k]
+        if dim == 2:
+            a00, a01 = m + half_dt * c[0, 0], half_dt * c[0, 1]
+            a10, a11 = half_dt * c[1, 0], m + half_dt * c[1, 1]
+            b0, b1 = m * v[n, 0], m * v[n, 1]
+            det = a00 * a11 - a01 * a10
+            x0 = (a11 * b0 - a01 * b1) / det
+            x1 = (a00 * b1 - a10 * b0) / det
+            v[n, 0], v[n, 1] = x0, x1
+            work += x0 * (c[0, 0] * x0 + c[0, 1] * x1) + x1 * (c[1, 0] * x0 + c[1, 1] * x1)
+        else:
+            a00, a01, a02 = m + half_dt * c[0, 0], half_dt * c[0, 1], half_dt * c[0, 2]
+            a10, a11, a12 = half_dt * c[1, 0], m + half_dt * c[1, 1], half_dt * c[1, 2]
+            a20, a21, a22 = half_dt * c[2, 0], half_dt * c[2, 1], m + half_dt * c[2, 2]
+            b0, b1, b2 = m * v[n, 0], m * v[n, 1], m * v[n, 2]
+            c00 = a11 * a22 - a12 * a21
+            c01 = a12 * a20 - a10 * a22
+            c02 = a10 * a21 - a11 * a20
+            det = a00 * c00 + a01 * c01 + a02 * c02
+            x0 = (c00 * b0 + (a02 * a21 - a01 * a22) * b1 + (a01 * a12 - a02 * a11) * b2) / det
+            x1 = (c01 * b0 + (a00 * a22 - a02 * a20) * b1 + (a02 * a10 - a00 * a12) * b2) / det
+            x2 = (c02 * b0 + (a01 * a20 - a00 * a21) * b1 + (a00 * a11 - a01 * a10) * b2) / det
+            v[n, 0], v[n, 1], v[n, 2] = x0, x1, x2
+            work += (x0 * (c[0, 0] * x0 + c[0, 1] * x1 + c[0, 2] * x2)
+                     + x1 * (c[1, 0] * x0 + c[1, 1] * x1 + c[1, 2] * x2)
+                     + x2 * (c[2, 0] * x0 + c[2, 1] * x1 + c[2, 2] * x2))
+    return work
+
+
+def implicit_dashpot_kick(dashpots: Dashpots, mass: np.ndarray, v: np.ndarray, half_dt: float) -> float:
+    """The dashpots' part of a half kick, taken at the new velocity (implicit, unconditionally stable):
+    (M + half_dt C) v_new = M v per dashpot node, ``v`` (nn, dim) updated in place (``mass`` (nn,) the
+    lumped nodal masses). Returns the work half_dt v_new . C v_new the dashpots absorb in it (J)."""
+    return half_dt * _implicit_kick_kernel(v, mass, dashpots.nodes, dashpots.coeff, half_dt)

@@ -45,6 +45,7 @@ import math
 
 import numpy as np
 
+import hvisph.threads as threads
 from hvisph.fem.integrate import FENumerics, update_elements
 from hvisph.fem.mesh_state import FEMesh, FEState, gather_nodal_level
 
@@ -235,4 +236,5 @@ class ElementLevels:
 
     def _gather(self, k: int, out: np.ndarray) -> None:
         m = self.mesh
-        gather_nodal_level(self.state.fe, m.node_ptr, m.node_elem, m.node_local, self.level, k, out)
+        threads.call(gather_nodal_level, out.shape[0], threads.LIGHT_SERIAL_BELOW,
+                     self.state.fe, m.node_ptr, m.node_elem, m.node_local, self.level, k, out)

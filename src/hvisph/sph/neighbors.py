@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+import hvisph.threads as threads
 from hvisph.sph.bundles import GridView
 from hvisph.sph.ghosts import image_exists, image_signs
 from hvisph.sph.kernels import SUPPORT
@@ -200,7 +201,8 @@ class CellGrid:
         self.dims = np.ones(3, np.int64)
         self.dims[:dim] = ((hi[:dim] - lo[:dim]) / self.cell).astype(np.int64) + 1
         keys = self._buf.get("keys", (n, self.signs.shape[0]), np.int64)
-        _image_keys(x, h, self.h_max, self.planes, self.signs, self.origin, self.dims, self.cell, dim, keys)
+        threads.call(_image_keys, n, threads.LIGHT_SERIAL_BELOW,
+                     x, h, self.h_max, self.planes, self.signs, self.origin, self.dims, self.cell, dim, keys)
         m = int(np.count_nonzero(keys >= 0))
         self.item_src = self._buf.get("item_src", m, np.int64)
         self.item_img = self._buf.get("item_img", m, np.int64)

@@ -81,6 +81,7 @@ import math
 
 from numba import njit, prange
 
+import hvisph.threads as threads
 from hvisph.materials.failure import largest_principal_stress
 from hvisph.sph.bundles import PairRates, PairTerms, Sources
 from hvisph.sph.ghosts import tensor_sign
@@ -474,7 +475,8 @@ def gather_sources(dim, item_src, item_img, signs, src, terms, rec):
     and R/c, the cross-body term -max(p, 0)/(c rho^2) and c rho (c the kernel circumference in r-z:
     viscosity and gradient weights). Images get the mirrored vectors and tensors (ghosts.py).
     """
-    _COMPILED[dim][0](item_src, item_img, signs, src, terms, rec)
+    threads.call(_COMPILED[dim][0], item_src.shape[0], threads.LIGHT_SERIAL_BELOW,
+                 item_src, item_img, signs, src, terms, rec)
 
 
 def pair_sums_sorted(dim, rec, grid, terms, out):

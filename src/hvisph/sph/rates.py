@@ -54,6 +54,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+import hvisph.threads as threads
 from hvisph.materials.jaumann import jaumann_rate
 from hvisph.materials.layout import SHEAR_MODULUS
 from hvisph.sph.kernels import kernel_circumference
@@ -247,4 +248,4 @@ def finish_rates(state, table, sums, terms, out):
     (:data:`hvisph.sph.bundles.PairRates`), whose ``acc`` and ``dedt`` receive the r-z hoop force;
     ``terms``: :data:`hvisph.sph.bundles.RateTerms`; ``out``: :data:`hvisph.sph.bundles.ParticleRates`.
     """
-    _FINISH[terms.dim](state, table, sums, terms, out)
+    threads.call(_FINISH[terms.dim], state.rho.shape[0], threads.LIGHT_SERIAL_BELOW, state, table, sums, terms, out)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+import hvisph.threads as threads
 from hvisph.sph.bundles import Derivatives, Evolved, PairRates, ParticleRates, RateState, RateTerms
 from hvisph.sph.constitutive import plastic_return, update_thermodynamics
 from hvisph.sph.kernels import KERNEL_IDS, SUPPORT
@@ -269,7 +270,7 @@ class SPHSolver:
         num = self.num
         n = s.n
         if thermodynamics:
-            update_thermodynamics(s.rho, s.e, s.S, s.damage, s.mat, self.table, s.p, s.cs, s.T)
+            self._thermodynamics()
         balsara = self.balsara if num.balsara else self._buf.get("ones", n)
         if not num.balsara:
             balsara[:] = 1.0
@@ -335,9 +336,24 @@ class SPHSolver:
         :func:`_kick`; ``save`` stores the current state in ``base`` first."""
         s = self.state
         y = Evolved(s.v, s.rho, s.e, s.S, s.h)
-        _kick(s.x, y, y if base is None else Evolved(**base),
-              Derivatives(self.acc, self.dlnrho, self.dedt, self.dS, self.dh), half_dt, drift_dt, self.h0,
-              self.num.h_max_ratio, self.num.variable_h, self.planes, self.rho_min, save)
+        threads.call(_kick, s.n, threads.LIGHT_SERIAL_BELOW,
+                     s.x, y, y if base is None else Evolved(**base),
+                     Derivatives(self.acc, self.dlnrho, self.dedt, self.dS, self.dh), half_dt, drift_dt, self.h0,
+                     self.num.h_max_ratio, self.num.variable_h, self.planes, self.rho_min, save)
+
+    def _thermodynamics(self) -> None:
+        """p, c, T of every particle from its rho, e (and the deviator's share, constitutive.py)."""
+        s = self.state
+        threads.call(update_thermodynamics, s.n, threads.LIGHT_SERIAL_BELOW,
+                     s.rho, s.e, s.S, s.damage, s.mat, self.table, s.p, s.cs, s.T)
+
+    def _plastic_return(self, dt: float, accumulate: bool) -> None:
+        """The deviator's return to the yield surface and the damage update (constitutive.py); the
+        plastic strain and damage accumulate over the step only when ``accumulate``."""
+        s = self.state
+        threads.call(plastic_return, s.n, threads.LIGHT_SERIAL_BELOW,
+                     s.S, s.eps_p, s.epsdot_p, s.damage, s.p, s.T, s.mat, self.table, dt, accumulate,
+                     self.spall_sigma, self.num.nonlocal_spall)
 
     @property
     def support(self) -> float:
@@ -395,16 +411,14 @@ class SPHSolver:
         s = self.state
         half = {k: self._buf.get("half_" + k, getattr(s, k).shape) for k in ("v", "rho", "e", "S", "h")}
         self._kick(0.5 * dt, base=half, save=True)
-        update_thermodynamics(s.rho, s.e, s.S, s.damage, s.mat, self.table, s.p, s.cs, s.T)
-        plastic_return(s.S, s.eps_p, s.epsdot_p, s.damage, s.p, s.T, s.mat, self.table, dt, False,
-                       self.spall_sigma, self.num.nonlocal_spall)
+        self._thermodynamics()
+        self._plastic_return(dt, accumulate=False)
         self.evaluate_rates(thermodynamics=False)
         self._evaluate_packages()
         self._kick_packages(0.5 * dt)
         self._kick(0.5 * dt, base=half)
-        update_thermodynamics(s.rho, s.e, s.S, s.damage, s.mat, self.table, s.p, s.cs, s.T)
-        plastic_return(s.S, s.eps_p, s.epsdot_p, s.damage, s.p, s.T, s.mat, self.table, dt, True,
-                       self.spall_sigma, self.num.nonlocal_spall)
+        self._thermodynamics()
+        self._plastic_return(dt, accumulate=True)
         self.time += dt
         self.step_count += 1
         if self.num.reorder_every and self.step_count % self.num.reorder_every == 0:
