@@ -1,11 +1,15 @@
 """The solver's kick through its bundles of arrays (hvisph.sph.bundles): y = y_b + dt/2 f(y) written into
 the state's own arrays, the save into the half-step base, the clamp of h and the reflection at a mirror
-plane, each against the formula of hvisph.sph.solver._kick evaluated here in NumPy."""
+plane, each against the formula of hvisph.sph.solver._kick evaluated here in NumPy; and the fused kick,
+EOS and plastic return against the three passes in turn."""
 
 import numpy as np
+import pytest
 
-from hvisph.sph.bundles import Derivatives, Evolved
-from hvisph.sph.solver import _kick
+from hvisph.materials.library import pack_table
+from hvisph.sph.bundles import Derivatives, Evolved, MaterialState
+from hvisph.sph.constitutive import plastic_return_of, update_thermodynamics
+from hvisph.sph.solver import _kick, _kick_and_update
 
 N = 64
 
@@ -54,3 +58,44 @@ def test_drift_reflects_at_the_axis():
     # the axis is plane a = 1: S01 and S12 carry index 1 once and flip, S02 does not
     np.testing.assert_array_equal(y.S[crossing][:, [3, 5]], -S_before[crossing][:, [3, 5]])
     np.testing.assert_array_equal(y.S[crossing][:, [0, 1, 2, 4]], S_before[crossing][:, [0, 1, 2, 4]])
+
+
+@pytest.mark.parametrize("accumulate", [False, True])
+def test_fused_kick_and_update_is_the_three_passes(accumulate):
+    """The fused loop of the step's second and last stages gives, bit for bit, the kick from the saved
+    base, then p, c, T of every particle, then every particle's plastic return and damage update (states
+    past yield, some near failure, so the return, the damage and the failed state all act)."""
+    rng = np.random.default_rng(3)
+    y, f = _state(rng)
+    y.rho[:] = rng.uniform(2600, 2900, N)
+    y.S[:] *= 10.0                                     # ~1 GPa deviators: past the 6061-T6 yield stress
+    table = pack_table(["al6061-t6"])
+    mat = np.zeros(N, dtype=np.int64)
+    x = rng.uniform(1e-3, 2e-3, (N, 2))
+
+    def material():
+        return MaterialState(np.zeros(N), np.zeros(N), np.zeros(N), rng_m.uniform(0.0, 1.2, N),
+                             rng_m.uniform(0.0, 0.5, N), rng_m.uniform(0.0, 1e5, N), mat)
+
+    h_ref, rho_min, half_dt, dt = np.full(N, 1.5e-4), np.full(N, 270.0), 1e-9, 2e-9
+    sigma1 = rng.normal(size=N) * 1e9
+    runs = []
+    for fused in (True, False):
+        rng_m = np.random.default_rng(4)
+        ms = material()
+        yy = Evolved(*(a.copy() for a in y))
+        base = Evolved(*(np.empty_like(a) for a in y))
+        if fused:
+            _kick_and_update(x, yy, base, f, half_dt, h_ref, 1.2, True, rho_min, True, ms, table, dt, accumulate,
+                             sigma1, True)
+        else:
+            _kick(x, yy, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True)
+            update_thermodynamics(yy.rho, yy.e, yy.S, ms.damage, mat, table, ms.p, ms.cs, ms.T)
+            for i in range(N):
+                plastic_return_of(i, yy.S, ms.eps_p, ms.epsdot_p, ms.damage, ms.p, ms.T, mat, table, dt,
+                                  accumulate, sigma1, True)
+        runs.append((yy, base, ms))
+    (y1, b1, m1), (y2, b2, m2) = runs
+    assert (m1.damage >= 1.0).any() and (m1.damage < 1.0).any()
+    for a1, a2 in zip(tuple(y1) + tuple(b1) + tuple(m1), tuple(y2) + tuple(b2) + tuple(m2)):
+        np.testing.assert_array_equal(a1, a2)

@@ -35,3 +35,7 @@ ParticleRates = namedtuple("ParticleRates", "dlnrho dS dh balsara dt_particle")
 Evolved = namedtuple("Evolved", "v rho e S h")
 #: their time derivatives f(y) = (dv/dt, dln(rho)/dt, de/dt, dS/dt, dh/dt)
 Derivatives = namedtuple("Derivatives", "acc dlnrho dedt dS dh")
+#: the per-particle material fields that the EOS and the plastic return update after a kick
+#: (:mod:`hvisph.sph.constitutive`): pressure, sound speed, temperature, damage, plastic strain and its rate,
+#: material index
+MaterialState = namedtuple("MaterialState", "p cs T damage eps_p epsdot_p mat")

@@ -27,8 +27,9 @@ import numpy as np
 from numba import njit, prange
 
 import hvisph.threads as threads
-from hvisph.sph.bundles import Derivatives, Evolved, PairRates, ParticleRates, RateState, RateTerms
-from hvisph.sph.constitutive import plastic_return, update_thermodynamics
+from hvisph.sph.bundles import (Derivatives, Evolved, MaterialState, PairRates, ParticleRates, RateState,
+                                RateTerms)
+from hvisph.sph.constitutive import plastic_return_of, thermodynamics_of, update_thermodynamics
 from hvisph.sph.kernels import KERNEL_IDS, SUPPORT
 from hvisph.sph.neighbors import Buffers, reorder_permutation
 from hvisph.sph.package import Package
@@ -79,6 +80,44 @@ class SPHNumerics:
     reorder_every: int = 0
 
 
+@njit(cache=True, inline="always")
+def _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
+                   h_ref, h_ratio, variable_h, planes, rho_min, save):
+    """Particle ``i`` of :func:`_kick`. Inlined into the parallel loops that call it (Numba IR inlining):
+    a compiled call per particle would pass and reference-count each of its arrays, three times the
+    kick's own cost."""
+    d = x.shape[1]
+    if save:
+        for a in range(d):
+            v_b[i, a] = v[i, a]
+        rho_b[i] = rho[i]
+        e_b[i] = e[i]
+        for c in range(6):
+            S_b[i, c] = S[i, c]
+        h_b[i] = h[i]
+    for a in range(d):
+        v[i, a] = v_b[i, a] + half_dt * acc[i, a]
+    rho[i] = max(rho_b[i] * math.exp(half_dt * dlnrho[i]), rho_min[i])
+    e[i] = e_b[i] + half_dt * dedt[i]
+    for c in range(6):
+        S[i, c] = S_b[i, c] + half_dt * dS[i, c]
+    if variable_h:
+        h[i] = min(max(h_b[i] + half_dt * dh[i], h_ref[i] / h_ratio), h_ref[i] * h_ratio)
+    else:
+        h[i] = h_b[i]
+    if drift_dt != 0.0:
+        for a in range(d):
+            x[i, a] += drift_dt * v[i, a]
+        for k in range(planes.shape[0]):
+            a = planes[k]
+            if x[i, a] < 0.0:
+                x[i, a] = -x[i, a]
+                v[i, a] = -v[i, a]
+                for c in range(3, 6):       # S01, S02, S12 carry index a once or not at all
+                    if (c == 3 and a != 2) or (c == 4 and a != 1) or (c == 5 and a != 0):
+                        S[i, c] = -S[i, c]
+
+
 @njit(cache=True, parallel=True)
 def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save):
     """One fused pass: y = y_b + half_dt f(y) for y = (v, e, S, h) and rho = rho_b exp(half_dt dln(rho)/dt)
@@ -88,7 +127,6 @@ def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, r
     moves x += drift_dt v and reflects particles that crossed a mirror plane x_a = 0 (the r-z axis, 3D or
     planar symmetry planes) onto their mirror image: x_a -> -x_a, v_a -> -v_a and the stress components
     with one index a change sign."""
-    # fields bound to names before the parallel loop (hvisph.sph.bundles)
     v = y.v
     rho = y.rho
     e = y.e
@@ -104,37 +142,48 @@ def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, r
     dedt = f.dedt
     dS = f.dS
     dh = f.dh
-    d = x.shape[1]
     for i in prange(rho.shape[0]):
-        if save:
-            for a in range(d):
-                v_b[i, a] = v[i, a]
-            rho_b[i] = rho[i]
-            e_b[i] = e[i]
-            for c in range(6):
-                S_b[i, c] = S[i, c]
-            h_b[i] = h[i]
-        for a in range(d):
-            v[i, a] = v_b[i, a] + half_dt * acc[i, a]
-        rho[i] = max(rho_b[i] * math.exp(half_dt * dlnrho[i]), rho_min[i])
-        e[i] = e_b[i] + half_dt * dedt[i]
-        for c in range(6):
-            S[i, c] = S_b[i, c] + half_dt * dS[i, c]
-        if variable_h:
-            h[i] = min(max(h_b[i] + half_dt * dh[i], h_ref[i] / h_ratio), h_ref[i] * h_ratio)
-        else:
-            h[i] = h_b[i]
-        if drift_dt != 0.0:
-            for a in range(d):
-                x[i, a] += drift_dt * v[i, a]
-            for k in range(planes.shape[0]):
-                a = planes[k]
-                if x[i, a] < 0.0:
-                    x[i, a] = -x[i, a]
-                    v[i, a] = -v[i, a]
-                    for c in range(3, 6):       # S01, S02, S12 carry index a once or not at all
-                        if (c == 3 and a != 2) or (c == 4 and a != 1) or (c == 5 and a != 0):
-                            S[i, c] = -S[i, c]
+        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
+                       h_ref, h_ratio, variable_h, planes, rho_min, save)
+
+
+@njit(cache=True, parallel=True)
+def _kick_and_update(x, y, y_b, f, half_dt, h_ref, h_ratio, variable_h, rho_min, save, ms, table, dt,
+                     accumulate, spall_sigma, nonlocal_spall):
+    """The kick from the half-step base (:func:`_kick` without drift), then the EOS and the plastic
+    return of the kicked particle (:func:`hvisph.sph.constitutive.thermodynamics_of`,
+    :func:`~hvisph.sph.constitutive.plastic_return_of`; ``ms``: :data:`hvisph.sph.bundles.MaterialState`),
+    in one parallel loop: each particle's update reads only its own fields, so the result is that of the
+    three passes in turn, with one thread wake-up instead of three."""
+    v = y.v
+    rho = y.rho
+    e = y.e
+    S = y.S
+    h = y.h
+    v_b = y_b.v
+    rho_b = y_b.rho
+    e_b = y_b.e
+    S_b = y_b.S
+    h_b = y_b.h
+    acc = f.acc
+    dlnrho = f.dlnrho
+    dedt = f.dedt
+    dS = f.dS
+    dh = f.dh
+    p = ms.p
+    cs = ms.cs
+    T = ms.T
+    damage = ms.damage
+    eps_p = ms.eps_p
+    epsdot_p = ms.epsdot_p
+    mat = ms.mat
+    no_planes = np.empty(0, dtype=np.int64)
+    for i in prange(rho.shape[0]):
+        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, 0.0,
+                       h_ref, h_ratio, variable_h, no_planes, rho_min, save)
+        thermodynamics_of(i, rho, e, S, damage, mat, table, p, cs, T)
+        plastic_return_of(i, S, eps_p, epsdot_p, damage, p, T, mat, table, dt, accumulate, spall_sigma,
+                          nonlocal_spall)
 
 
 @njit(cache=True)
@@ -331,29 +380,34 @@ class SPHSolver:
         pv = float(np.sum(s.m * np.abs(s.p) / s.rho))
         self.energy_ref = max(self.budget.kinetic + abs(self.budget.internal) + pv, 1e-300)
 
-    def _kick(self, half_dt: float, drift_dt: float = 0.0, base: dict | None = None, save: bool = False) -> None:
-        """Kick the state by ``half_dt`` from ``base`` (the saved half-step arrays; None: in place), see
-        :func:`_kick`; ``save`` stores the current state in ``base`` first."""
+    def _kick(self, half_dt: float, drift_dt: float) -> None:
+        """Kick the state in place by ``half_dt`` and drift it by ``drift_dt`` (:func:`_kick`)."""
         s = self.state
         y = Evolved(s.v, s.rho, s.e, s.S, s.h)
         threads.call(_kick, s.n, threads.LIGHT_SERIAL_BELOW,
-                     s.x, y, y if base is None else Evolved(**base),
-                     Derivatives(self.acc, self.dlnrho, self.dedt, self.dS, self.dh), half_dt, drift_dt, self.h0,
-                     self.num.h_max_ratio, self.num.variable_h, self.planes, self.rho_min, save)
+                     s.x, y, y, self._derivatives(), half_dt, drift_dt, self.h0, self.num.h_max_ratio,
+                     self.num.variable_h, self.planes, self.rho_min, False)
+
+    def _kick_and_update(self, half_dt: float, base: dict, save: bool, dt: float, accumulate: bool) -> None:
+        """Kick the state by ``half_dt`` from ``base`` (the saved half-step arrays; ``save`` stores the
+        current state there first), then refresh p, c, T and return the deviator to the yield surface
+        (:func:`_kick_and_update`); the plastic strain and damage accumulate over the step ``dt`` only when
+        ``accumulate``."""
+        s = self.state
+        threads.call(_kick_and_update, s.n, threads.LIGHT_SERIAL_BELOW,
+                     s.x, Evolved(s.v, s.rho, s.e, s.S, s.h), Evolved(**base), self._derivatives(), half_dt,
+                     self.h0, self.num.h_max_ratio, self.num.variable_h, self.rho_min, save,
+                     MaterialState(s.p, s.cs, s.T, s.damage, s.eps_p, s.epsdot_p, s.mat), self.table, dt,
+                     accumulate, self.spall_sigma, self.num.nonlocal_spall)
+
+    def _derivatives(self) -> Derivatives:
+        return Derivatives(self.acc, self.dlnrho, self.dedt, self.dS, self.dh)
 
     def _thermodynamics(self) -> None:
         """p, c, T of every particle from its rho, e (and the deviator's share, constitutive.py)."""
         s = self.state
         threads.call(update_thermodynamics, s.n, threads.LIGHT_SERIAL_BELOW,
                      s.rho, s.e, s.S, s.damage, s.mat, self.table, s.p, s.cs, s.T)
-
-    def _plastic_return(self, dt: float, accumulate: bool) -> None:
-        """The deviator's return to the yield surface and the damage update (constitutive.py); the
-        plastic strain and damage accumulate over the step only when ``accumulate``."""
-        s = self.state
-        threads.call(plastic_return, s.n, threads.LIGHT_SERIAL_BELOW,
-                     s.S, s.eps_p, s.epsdot_p, s.damage, s.p, s.T, s.mat, self.table, dt, accumulate,
-                     self.spall_sigma, self.num.nonlocal_spall)
 
     @property
     def support(self) -> float:
@@ -410,15 +464,11 @@ class SPHSolver:
         self._constrain()
         s = self.state
         half = {k: self._buf.get("half_" + k, getattr(s, k).shape) for k in ("v", "rho", "e", "S", "h")}
-        self._kick(0.5 * dt, base=half, save=True)
-        self._thermodynamics()
-        self._plastic_return(dt, accumulate=False)
+        self._kick_and_update(0.5 * dt, half, save=True, dt=dt, accumulate=False)
         self.evaluate_rates(thermodynamics=False)
         self._evaluate_packages()
         self._kick_packages(0.5 * dt)
-        self._kick(0.5 * dt, base=half)
-        self._thermodynamics()
-        self._plastic_return(dt, accumulate=True)
+        self._kick_and_update(0.5 * dt, half, save=False, dt=dt, accumulate=True)
         self.time += dt
         self.step_count += 1
         if self.num.reorder_every and self.step_count % self.num.reorder_every == 0:
