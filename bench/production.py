@@ -71,7 +71,7 @@ PHASES = (
     ("pair loop", pairs, "pair_sums_sorted"), ("pair loop", pairs, "gather_sources"),
     ("neighbour grid", neighbors.CellGrid, "build"),
     ("finish/update", solver, "finish_rates"), ("finish/update", solver, "update_thermodynamics"),
-    ("finish/update", solver, "_kick_and_update"), ("finish/update", solver, "_kick"),
+    ("finish/update", solver, "_kick"),
     ("finish/update", solver, "reorder_permutation"),
     ("FE far field", coupling.FarField, "kick"), ("FE far field", coupling.FarField, "drift"),
     ("FE far field", coupling.FarField, "evaluate"), ("FE far field", coupling.FarField, "pair_sources"),

@@ -45,7 +45,7 @@ def instrument() -> None:
         for name in names:
             if hasattr(module, name):
                 setattr(module, name, _timed(getattr(module, name), name))
-    for cls, names in ((solver.SPHSolver, ("step", "evaluate_rates", "_kick", "_kick_and_update", "_sources",
+    for cls, names in ((solver.SPHSolver, ("step", "evaluate_rates", "_kick", "_sources",
                                            "_pair_pass", "update_budget", "check_guards", "_take")),
                        (getattr(pairs, "PairPass", None), ("__call__",)),
                        (getattr(neighbors, "CellGrid", None), ("build",))):

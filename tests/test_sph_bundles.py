@@ -9,9 +9,22 @@ import pytest
 from hvisph.materials.library import pack_table
 from hvisph.sph.bundles import Derivatives, Evolved, MaterialState
 from hvisph.sph.constitutive import plastic_return_of, update_thermodynamics
-from hvisph.sph.solver import _kick, _kick_and_update
+from hvisph.sph.solver import _kick
 
 N = 64
+TABLE = pack_table(["al6061-t6"])
+
+
+def _material(rng):
+    """Past-yield particles, some near failure (damage up to 1.2), so the return and the damage act."""
+    return MaterialState(np.zeros(N), np.zeros(N), np.zeros(N), rng.uniform(0.0, 1.2, N),
+                         rng.uniform(0.0, 0.5, N), rng.uniform(0.0, 1e5, N), np.zeros(N, dtype=np.int64))
+
+
+def _kick_only(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save):
+    """The kernel's kick and drift without the EOS and plastic return (the material arrays untouched)."""
+    _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save, False,
+          _material(np.random.default_rng(0)), TABLE, 0.0, False, np.zeros(N), False)
 
 
 def _state(rng, d=2):
@@ -31,7 +44,7 @@ def test_kick_writes_the_state_and_saves_the_base():
     h_ref = np.full(N, 1.5e-4)
     rho_min = np.full(N, 2500.0)
     half_dt = 1e-9
-    _kick(x, y, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True)
+    _kick_only(x, y, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True)
     for saved, old in zip(base, before):
         np.testing.assert_array_equal(saved, old)
     np.testing.assert_array_equal(y.v, before.v + half_dt * f.acc[:, :2])
@@ -51,7 +64,7 @@ def test_drift_reflects_at_the_axis():
     x = np.column_stack([rng.uniform(0, 1e-3, N), rng.uniform(0, 2e-6, N)])
     crossing = x[:, 1] < 1e-6
     S_before, x_before, v_before = y.S.copy(), x.copy(), y.v.copy()
-    _kick(x, y, y, f, 0.0, 1e-9, np.full(N, 1.5e-4), 1.2, False, np.array([1]), np.zeros(N), False)
+    _kick_only(x, y, y, f, 0.0, 1e-9, np.full(N, 1.5e-4), 1.2, False, np.array([1]), np.zeros(N), False)
     np.testing.assert_array_equal(x[:, 1], np.abs(x_before[:, 1] + 1e-9 * v_before[:, 1]))
     np.testing.assert_array_equal(y.v[crossing, 1], -v_before[crossing, 1])
     np.testing.assert_array_equal(y.v[~crossing, 1], v_before[~crossing, 1])
@@ -69,30 +82,23 @@ def test_fused_kick_and_update_is_the_three_passes(accumulate):
     y, f = _state(rng)
     y.rho[:] = rng.uniform(2600, 2900, N)
     y.S[:] *= 10.0                                     # ~1 GPa deviators: past the 6061-T6 yield stress
-    table = pack_table(["al6061-t6"])
     mat = np.zeros(N, dtype=np.int64)
     x = rng.uniform(1e-3, 2e-3, (N, 2))
-
-    def material():
-        return MaterialState(np.zeros(N), np.zeros(N), np.zeros(N), rng_m.uniform(0.0, 1.2, N),
-                             rng_m.uniform(0.0, 0.5, N), rng_m.uniform(0.0, 1e5, N), mat)
-
     h_ref, rho_min, half_dt, dt = np.full(N, 1.5e-4), np.full(N, 270.0), 1e-9, 2e-9
     sigma1 = rng.normal(size=N) * 1e9
     runs = []
     for fused in (True, False):
-        rng_m = np.random.default_rng(4)
-        ms = material()
+        ms = _material(np.random.default_rng(4))
         yy = Evolved(*(a.copy() for a in y))
         base = Evolved(*(np.empty_like(a) for a in y))
         if fused:
-            _kick_and_update(x, yy, base, f, half_dt, h_ref, 1.2, True, rho_min, True, ms, table, dt, accumulate,
-                             sigma1, True)
+            _kick(x, yy, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True, True, ms, TABLE, dt,
+                  accumulate, sigma1, True)
         else:
-            _kick(x, yy, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True)
-            update_thermodynamics(yy.rho, yy.e, yy.S, ms.damage, mat, table, ms.p, ms.cs, ms.T)
+            _kick_only(x, yy, base, f, half_dt, 0.0, h_ref, 1.2, True, np.array([1]), rho_min, True)
+            update_thermodynamics(yy.rho, yy.e, yy.S, ms.damage, mat, TABLE, ms.p, ms.cs, ms.T)
             for i in range(N):
-                plastic_return_of(i, yy.S, ms.eps_p, ms.epsdot_p, ms.damage, ms.p, ms.T, mat, table, dt,
+                plastic_return_of(i, yy.S, ms.eps_p, ms.epsdot_p, ms.damage, ms.p, ms.T, mat, TABLE, dt,
                                   accumulate, sigma1, True)
         runs.append((yy, base, ms))
     (y1, b1, m1), (y2, b2, m2) = runs

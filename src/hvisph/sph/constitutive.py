@@ -8,7 +8,7 @@
   sections 1, 3).
 
 Both take one particle's index, so that the integrator runs them inside its own fused parallel loop
-(:func:`hvisph.sph.solver._kick_and_update`; inlined there by Numba, since a compiled call per particle
+(:func:`hvisph.sph.solver._kick`; inlined there by Numba, since a compiled call per particle
 would reference-count every array it passes), and call the scalar material laws of :mod:`hvisph.materials`,
 so every geometry and every scheme shares them.
 """

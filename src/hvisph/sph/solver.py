@@ -119,42 +119,22 @@ def _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho
 
 
 @njit(cache=True, parallel=True)
-def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save):
+def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save, update, ms, table,
+          dt, accumulate, spall_sigma, nonlocal_spall):
     """One fused pass: y = y_b + half_dt f(y) for y = (v, e, S, h) and rho = rho_b exp(half_dt dln(rho)/dt)
     (``y``, ``y_b``: :data:`hvisph.sph.bundles.Evolved`; ``f``: :data:`hvisph.sph.bundles.Derivatives`),
     with h clamped to [h_ref / h_ratio, h_ref h_ratio]. The base y_b is the state itself (an in-place kick)
     or the saved half-step state; ``save`` first copies the state into y_b. A non-zero ``drift_dt`` then
     moves x += drift_dt v and reflects particles that crossed a mirror plane x_a = 0 (the r-z axis, 3D or
     planar symmetry planes) onto their mirror image: x_a -> -x_a, v_a -> -v_a and the stress components
-    with one index a change sign."""
-    v = y.v
-    rho = y.rho
-    e = y.e
-    S = y.S
-    h = y.h
-    v_b = y_b.v
-    rho_b = y_b.rho
-    e_b = y_b.e
-    S_b = y_b.S
-    h_b = y_b.h
-    acc = f.acc
-    dlnrho = f.dlnrho
-    dedt = f.dedt
-    dS = f.dS
-    dh = f.dh
-    for i in prange(rho.shape[0]):
-        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
-                       h_ref, h_ratio, variable_h, planes, rho_min, save)
+    with one index a change sign.
 
-
-@njit(cache=True, parallel=True)
-def _kick_and_update(x, y, y_b, f, half_dt, h_ref, h_ratio, variable_h, rho_min, save, ms, table, dt,
-                     accumulate, spall_sigma, nonlocal_spall):
-    """The kick from the half-step base (:func:`_kick` without drift), then the EOS and the plastic
-    return of the kicked particle (:func:`hvisph.sph.constitutive.thermodynamics_of`,
-    :func:`~hvisph.sph.constitutive.plastic_return_of`; ``ms``: :data:`hvisph.sph.bundles.MaterialState`),
-    in one parallel loop: each particle's update reads only its own fields, so the result is that of the
-    three passes in turn, with one thread wake-up instead of three."""
+    With ``update`` the kicked particle's EOS and plastic return follow in the same loop
+    (:func:`hvisph.sph.constitutive.thermodynamics_of`, :func:`~hvisph.sph.constitutive.plastic_return_of`;
+    ``ms``: :data:`hvisph.sph.bundles.MaterialState`, ``table`` the packed materials; the plastic strain
+    and damage accumulate over ``dt`` only when ``accumulate``): each particle's update reads only its
+    own fields, so the result is that of the three passes in turn, with one thread wake-up instead of
+    three."""
     v = y.v
     rho = y.rho
     e = y.e
@@ -177,13 +157,13 @@ def _kick_and_update(x, y, y_b, f, half_dt, h_ref, h_ratio, variable_h, rho_min,
     eps_p = ms.eps_p
     epsdot_p = ms.epsdot_p
     mat = ms.mat
-    no_planes = np.empty(0, dtype=np.int64)
     for i in prange(rho.shape[0]):
-        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, 0.0,
-                       h_ref, h_ratio, variable_h, no_planes, rho_min, save)
-        thermodynamics_of(i, rho, e, S, damage, mat, table, p, cs, T)
-        plastic_return_of(i, S, eps_p, epsdot_p, damage, p, T, mat, table, dt, accumulate, spall_sigma,
-                          nonlocal_spall)
+        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
+                       h_ref, h_ratio, variable_h, planes, rho_min, save)
+        if update:
+            thermodynamics_of(i, rho, e, S, damage, mat, table, p, cs, T)
+            plastic_return_of(i, S, eps_p, epsdot_p, damage, p, T, mat, table, dt, accumulate, spall_sigma,
+                              nonlocal_spall)
 
 
 @njit(cache=True)
@@ -380,23 +360,17 @@ class SPHSolver:
         pv = float(np.sum(s.m * np.abs(s.p) / s.rho))
         self.energy_ref = max(self.budget.kinetic + abs(self.budget.internal) + pv, 1e-300)
 
-    def _kick(self, half_dt: float, drift_dt: float) -> None:
-        """Kick the state in place by ``half_dt`` and drift it by ``drift_dt`` (:func:`_kick`)."""
+    def _kick(self, half_dt: float, drift_dt: float = 0.0, base: dict | None = None, save: bool = False,
+              update: bool = False, dt: float = 0.0, accumulate: bool = False) -> None:
+        """Kick the state by ``half_dt`` from ``base`` (the saved half-step arrays, ``save`` storing the
+        current state there first; the state itself when None) and drift it by ``drift_dt``; with
+        ``update`` refresh p, c, T and return the deviator to the yield surface, the plastic strain and
+        damage accumulating over the step ``dt`` only when ``accumulate`` (:func:`_kick`)."""
         s = self.state
         y = Evolved(s.v, s.rho, s.e, s.S, s.h)
         threads.call(_kick, s.n, threads.LIGHT_SERIAL_BELOW,
-                     s.x, y, y, self._derivatives(), half_dt, drift_dt, self.h0, self.num.h_max_ratio,
-                     self.num.variable_h, self.planes, self.rho_min, False)
-
-    def _kick_and_update(self, half_dt: float, base: dict, save: bool, dt: float, accumulate: bool) -> None:
-        """Kick the state by ``half_dt`` from ``base`` (the saved half-step arrays; ``save`` stores the
-        current state there first), then refresh p, c, T and return the deviator to the yield surface
-        (:func:`_kick_and_update`); the plastic strain and damage accumulate over the step ``dt`` only when
-        ``accumulate``."""
-        s = self.state
-        threads.call(_kick_and_update, s.n, threads.LIGHT_SERIAL_BELOW,
-                     s.x, Evolved(s.v, s.rho, s.e, s.S, s.h), Evolved(**base), self._derivatives(), half_dt,
-                     self.h0, self.num.h_max_ratio, self.num.variable_h, self.rho_min, save,
+                     s.x, y, y if base is None else Evolved(**base), self._derivatives(), half_dt, drift_dt,
+                     self.h0, self.num.h_max_ratio, self.num.variable_h, self.planes, self.rho_min, save, update,
                      MaterialState(s.p, s.cs, s.T, s.damage, s.eps_p, s.epsdot_p, s.mat), self.table, dt,
                      accumulate, self.spall_sigma, self.num.nonlocal_spall)
 
@@ -464,11 +438,11 @@ class SPHSolver:
         self._constrain()
         s = self.state
         half = {k: self._buf.get("half_" + k, getattr(s, k).shape) for k in ("v", "rho", "e", "S", "h")}
-        self._kick_and_update(0.5 * dt, half, save=True, dt=dt, accumulate=False)
+        self._kick(0.5 * dt, base=half, save=True, update=True, dt=dt)
         self.evaluate_rates(thermodynamics=False)
         self._evaluate_packages()
         self._kick_packages(0.5 * dt)
-        self._kick_and_update(0.5 * dt, half, save=False, dt=dt, accumulate=True)
+        self._kick(0.5 * dt, base=half, update=True, dt=dt, accumulate=True)
         self.time += dt
         self.step_count += 1
         if self.num.reorder_every and self.step_count % self.num.reorder_every == 0:
