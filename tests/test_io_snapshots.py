@@ -17,6 +17,7 @@ from hvisph.io.snapshots import (
     list_snapshots,
     read_snapshot,
     von_mises_stress,
+    xdmf_text,
 )
 from hvisph.sph.state import Particles, spatial_dim
 
@@ -152,6 +153,10 @@ def test_resume_appends_discards_later_and_incomplete(tmp_path):
     w2.write(random_particles(10, "planar", 9), time_s=1.5, step=200)
     assert [i.step for i in list_snapshots(path)] == [0, 100, 200]
     assert len(ET.parse(tmp_path / "s.xdmf").getroot().findall("./Domain/Grid/Grid")) == 3
+    # the writer builds each grid's text once; the new t000002 takes a discarded snapshot's name, and its
+    # index must be the one built from the file alone
+    with h5py.File(path, "r") as f:
+        assert (tmp_path / "s.xdmf").read_text() == xdmf_text(f, "s.h5")
 
     with pytest.raises(ValueError, match="'planar' snapshots.*'rz'"):
         SnapshotWriter(path, "rz")

@@ -124,6 +124,7 @@ class SnapshotWriter:
         self.xdmf_path = self.path.with_suffix(".xdmf")
         self.geometry = geometry
         self.fields = tuple(fields)
+        self._grids: dict[str, str] = {}  # the XDMF text of each snapshot's grid (xdmf_text)
         check_free_space(self.path, HDF5_FILE_OVERHEAD)
         with writing(self.path), self._open() as f:
             stored = f.attrs.setdefault("geometry", geometry)
@@ -177,11 +178,12 @@ class SnapshotWriter:
             for g in _complete_groups(f):
                 if g.attrs["step"] > step:
                     del f[g.name]
+        self._grids.clear()               # a later snapshot takes a deleted one's name
         self._write_xdmf()
 
     def _write_xdmf(self) -> None:
         with h5py.File(self.path, "r", locking=False) as f:
-            atomic_write_text(self.xdmf_path, xdmf_text(f, self.path.name))
+            atomic_write_text(self.xdmf_path, xdmf_text(f, self.path.name, self._grids))
 
 
 def _data_item(parent: ET.Element, ds: h5py.Dataset, h5_name: str) -> ET.Element:
@@ -211,31 +213,45 @@ def _attribute(grid: ET.Element, name: str, kind: str) -> ET.Element:
     return ET.SubElement(grid, "Attribute", Name=name, AttributeType=kind, Center="Node")
 
 
-def xdmf_text(f: h5py.File, h5_name: str) -> str:
+_XDMF_HEAD = ('<?xml version="1.0" ?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n<Xdmf Version="3.0">\n  <Domain>\n'
+              '    <Grid Name="particles" GridType="Collection" CollectionType="Temporal">\n')
+_XDMF_TAIL = "    </Grid>\n  </Domain>\n</Xdmf>\n"
+_GRID_LEVEL = 3                    # Xdmf > Domain > temporal collection > one snapshot's grid
+
+
+def _grid_text(f: h5py.File, g: h5py.Group, h5_name: str, geometry: str) -> str:
+    """One snapshot's ``Polyvertex`` grid of the temporal collection, indented for its place there."""
+    n = int(g.attrs["n"])
+    grid = ET.Element("Grid", Name=g.name.lstrip("/"), GridType="Uniform")
+    ET.SubElement(grid, "Time", Value=repr(float(g.attrs["time_s"])))
+    topo = ET.SubElement(grid, "Topology", TopologyType="Polyvertex", NumberOfElements=str(n), NodesPerElement="1")
+    _data_item(topo, f[f"polyvertex_{n}"], h5_name)
+    _data_item(ET.SubElement(grid, "Geometry", GeometryType="XYZ"), g["points"], h5_name)
+    _data_item(_attribute(grid, "velocity", "Vector"), g["velocity"], h5_name)
+    for name, ds in g.items():
+        if ds.ndim == 1:
+            _data_item(_attribute(grid, name, "Scalar"), ds, h5_name)
+    if "S" in g:
+        for column, name in enumerate(STRESS_COMPONENTS[geometry]):
+            _column_item(_attribute(grid, name, "Scalar"), g["S"], h5_name, column)
+    ET.indent(grid, level=_GRID_LEVEL)
+    return "  " * _GRID_LEVEL + ET.tostring(grid, encoding="unicode") + "\n"
+
+
+def xdmf_text(f: h5py.File, h5_name: str, grids: dict[str, str] | None = None) -> str:
     """The XDMF 3 document indexing every complete snapshot of the open snapshot file ``f``, whose datasets
-    are referenced as ``h5_name:/group/dataset`` (the HDF5 file sits beside the XDMF file)."""
+    are referenced as ``h5_name:/group/dataset`` (the HDF5 file sits beside the XDMF file).
+
+    ``grids`` (group name -> its grid's text) is a cache the caller keeps between calls: a snapshot's
+    grid is built once, so indexing the k-th snapshot costs one grid, not k."""
     geometry = f.attrs["geometry"]
-    root = ET.Element("Xdmf", Version="3.0")
-    series = ET.SubElement(
-        ET.SubElement(root, "Domain"), "Grid", Name="particles", GridType="Collection", CollectionType="Temporal"
-    )
+    cache = {} if grids is None else grids
+    parts = []
     for g in _complete_groups(f):
-        n = int(g.attrs["n"])
-        grid = ET.SubElement(series, "Grid", Name=g.name.lstrip("/"), GridType="Uniform")
-        ET.SubElement(grid, "Time", Value=repr(float(g.attrs["time_s"])))
-        topo = ET.SubElement(grid, "Topology", TopologyType="Polyvertex", NumberOfElements=str(n), NodesPerElement="1")
-        _data_item(topo, f[f"polyvertex_{n}"], h5_name)
-        _data_item(ET.SubElement(grid, "Geometry", GeometryType="XYZ"), g["points"], h5_name)
-        _data_item(_attribute(grid, "velocity", "Vector"), g["velocity"], h5_name)
-        for name, ds in g.items():
-            if ds.ndim == 1:
-                _data_item(_attribute(grid, name, "Scalar"), ds, h5_name)
-        if "S" in g:
-            for column, name in enumerate(STRESS_COMPONENTS[geometry]):
-                _column_item(_attribute(grid, name, "Scalar"), g["S"], h5_name, column)
-    ET.indent(root)
-    header = '<?xml version="1.0" ?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n'
-    return header + ET.tostring(root, encoding="unicode") + "\n"
+        if g.name not in cache:
+            cache[g.name] = _grid_text(f, g, h5_name, geometry)
+        parts.append(cache[g.name])
+    return _XDMF_HEAD + "".join(parts) + _XDMF_TAIL
 
 
 def list_snapshots(path: str | os.PathLike) -> list[SnapshotInfo]:
