@@ -99,8 +99,9 @@ def shots(
                                                          "with both outcomes instead of running the shots"),
     reading: str = typer.Option("perforation_or_spall", help="failure reading of the --limits search: perforation "
                                                              "or perforation_or_spall"),
-    max_bracket_rounds: int = typer.Option(6, help="--limits: bracketing rounds (x1.5 per trial) before a "
-                                                   "search reports the bound it reached"),
+    max_bracket_rounds: int = typer.Option(6, help="--limits: bracketing rounds (x1.5 per trial, one trial "
+                                                   "per worker a round) before a search reports the bound it "
+                                                   "reached"),
     members: Optional[int] = MEMBERS, jitter: Optional[float] = JITTER,
     workers: Optional[int] = typer.Option(None, help="runs at once (default: from the shots' median size, "
                                                      "one 1-thread run per core below 10,000 particles)"),

@@ -228,9 +228,12 @@ def write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
 def series_limit(series: Series, settings: ShotSettings, out_dir: Path, options: SweepOptions, *,
                  reading: str = "perforation_or_spall", relative_tolerance: float = 0.1,
                  growth: float = 1.5, max_bracket_rounds: int = 6) -> dict[str, Any]:
-    """The search brackets upwards (or downwards) by ``growth`` for at most ``max_bracket_rounds`` rounds of
-    ``workers`` trials; a search that runs out of rounds reports the bound it reached (:func:`limit_verdict`)."""
-    """Simulated ballistic-limit wall of one series (module docstring) beside its experimental bracket."""
+    """Simulated ballistic-limit wall of one series (module docstring) beside its experimental bracket.
+
+    The search starts at the experimental limit and brackets upwards (or downwards) by ``growth`` for at
+    most ``max_bracket_rounds`` rounds of ``workers`` trials (so a search's reach grows with the workers:
+    two rounds of two trials reach growth^2.5 times the start, two rounds of one trial growth); a search
+    that runs out of rounds reports the bound it reached (:func:`limit_verdict`)."""
     if reading not in READINGS:
         raise ValueError(f"reading = {reading!r}: must be one of {', '.join(READINGS)}")
     shot = series.shots[0]
