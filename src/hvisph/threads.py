@@ -3,7 +3,7 @@
 Numba's parallel loops (its OpenMP threading layer) wake the pool's other threads at the start of every
 loop. With the passive wait policy that ``import hvisph`` sets (a spinning pool steals the cores of a
 busy machine: two 2-thread runs on 2 cores ran 4 times slower with spinning threads,
-docs/benchmarks.md "Threads for small loops") the wake-up costs about 60 us on the 2-core machines of
+docs/benchmarks.md, "... and threads for small loops") the wake-up costs about 60 us on the 2-core machines of
 docs/benchmarks.md, against about 3 us to switch the calling thread's thread count
 (``numba.set_num_threads`` is thread-local). With two threads a loop of serial time W then takes
 W/2 + 60 us, so one thread is the faster below W = 120 us: below some 4,000 items of a light loop

@@ -72,4 +72,3 @@ def plastic_return_of(i, S, eps_p, epsdot_p, damage, p, T, mat, table, dt, accum
         damage[i] = update_damage(damage[i], d_eps, p[i], S[i], epsdot_p[i], T[i], mp, sigma1)
         if damage[i] >= 1.0:
             p[i] = apply_failed_state(S[i], p[i], damage[i])
-

@@ -80,44 +80,6 @@ class SPHNumerics:
     reorder_every: int = 0
 
 
-@njit(cache=True, inline="always")
-def _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
-                   h_ref, h_ratio, variable_h, planes, rho_min, save):
-    """Particle ``i`` of :func:`_kick`. Inlined into the parallel loops that call it (Numba IR inlining):
-    a compiled call per particle would pass and reference-count each of its arrays, three times the
-    kick's own cost."""
-    d = x.shape[1]
-    if save:
-        for a in range(d):
-            v_b[i, a] = v[i, a]
-        rho_b[i] = rho[i]
-        e_b[i] = e[i]
-        for c in range(6):
-            S_b[i, c] = S[i, c]
-        h_b[i] = h[i]
-    for a in range(d):
-        v[i, a] = v_b[i, a] + half_dt * acc[i, a]
-    rho[i] = max(rho_b[i] * math.exp(half_dt * dlnrho[i]), rho_min[i])
-    e[i] = e_b[i] + half_dt * dedt[i]
-    for c in range(6):
-        S[i, c] = S_b[i, c] + half_dt * dS[i, c]
-    if variable_h:
-        h[i] = min(max(h_b[i] + half_dt * dh[i], h_ref[i] / h_ratio), h_ref[i] * h_ratio)
-    else:
-        h[i] = h_b[i]
-    if drift_dt != 0.0:
-        for a in range(d):
-            x[i, a] += drift_dt * v[i, a]
-        for k in range(planes.shape[0]):
-            a = planes[k]
-            if x[i, a] < 0.0:
-                x[i, a] = -x[i, a]
-                v[i, a] = -v[i, a]
-                for c in range(3, 6):       # S01, S02, S12 carry index a once or not at all
-                    if (c == 3 and a != 2) or (c == 4 and a != 1) or (c == 5 and a != 0):
-                        S[i, c] = -S[i, c]
-
-
 @njit(cache=True, parallel=True)
 def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, rho_min, save, update, ms, table,
           dt, accumulate, spall_sigma, nonlocal_spall):
@@ -157,9 +119,37 @@ def _kick(x, y, y_b, f, half_dt, drift_dt, h_ref, h_ratio, variable_h, planes, r
     eps_p = ms.eps_p
     epsdot_p = ms.epsdot_p
     mat = ms.mat
+    d = x.shape[1]
     for i in prange(rho.shape[0]):
-        _kick_particle(i, x, v, rho, e, S, h, v_b, rho_b, e_b, S_b, h_b, acc, dlnrho, dedt, dS, dh, half_dt, drift_dt,
-                       h_ref, h_ratio, variable_h, planes, rho_min, save)
+        if save:
+            for a in range(d):
+                v_b[i, a] = v[i, a]
+            rho_b[i] = rho[i]
+            e_b[i] = e[i]
+            for c in range(6):
+                S_b[i, c] = S[i, c]
+            h_b[i] = h[i]
+        for a in range(d):
+            v[i, a] = v_b[i, a] + half_dt * acc[i, a]
+        rho[i] = max(rho_b[i] * math.exp(half_dt * dlnrho[i]), rho_min[i])
+        e[i] = e_b[i] + half_dt * dedt[i]
+        for c in range(6):
+            S[i, c] = S_b[i, c] + half_dt * dS[i, c]
+        if variable_h:
+            h[i] = min(max(h_b[i] + half_dt * dh[i], h_ref[i] / h_ratio), h_ref[i] * h_ratio)
+        else:
+            h[i] = h_b[i]
+        if drift_dt != 0.0:
+            for a in range(d):
+                x[i, a] += drift_dt * v[i, a]
+            for k in range(planes.shape[0]):
+                a = planes[k]
+                if x[i, a] < 0.0:
+                    x[i, a] = -x[i, a]
+                    v[i, a] = -v[i, a]
+                    for c in range(3, 6):       # S01, S02, S12 carry index a once or not at all
+                        if (c == 3 and a != 2) or (c == 4 and a != 1) or (c == 5 and a != 0):
+                            S[i, c] = -S[i, c]
         if update:
             thermodynamics_of(i, rho, e, S, damage, mat, table, p, cs, T)
             plastic_return_of(i, S, eps_p, epsdot_p, damage, p, T, mat, table, dt, accumulate, spall_sigma,
